@@ -1,0 +1,462 @@
+"""Contact cases of one finger against the fixed circle: geometry, torque balance, events.
+
+Every function here is vectorised over a batch of grasps (1-D arrays, one entry per grasp) and
+works in radians with the conventions of :mod:`grasplib.geometry`. Each contact case reduces to
+a closed form or to one scalar equation per grasp, solved by a vectorised Newton iteration:
+
+========== ================================================= ==============================
+case       unknown                                           solution
+========== ================================================= ==============================
+tip_stick  none (tip fixed to a material point of the object) closed form (tip IK + 2x2 solve)
+tip_slide  contact angle ``alpha`` on the object             Newton in ``alpha``
+link2      link-1 angle ``q1`` (link 2 tangent to the circle) Newton in ``q1``
+joint2     none (elbow on the circle, ``theta2 = 0``)         closed form
+link1      none (link 1 tangent, ``theta2 = 0``)              closed form
+========== ================================================= ==============================
+
+The object pushes the finger along its outward normal ``n_f = (sin alpha, -cos alpha)``; the
+friction force on the finger is ``-f_T t`` with ``t = (cos alpha, sin alpha)``. Spring torques
+are ``-k_i theta_i``, so equilibrium means *contact torque about joint i = k_i theta_i*.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+__all__ = [
+    "CASES",
+    "EVENTS",
+    "Params",
+    "Eval",
+    "evaluate",
+    "encloses",
+    "wrap_test",
+    "solve_tip_slide_from_rest",
+    "link1_penetrates",
+    "torque_residuals",
+]
+
+#: Contact-case names (index = code used in the arrays).
+CASES = ("tip_stick", "tip_slide", "link2", "joint2", "link1")
+TS, TK, L2, J2, L1 = range(5)
+
+#: Event names (index = code); 0 means no event. Lower codes win at coincident events.
+EVENTS = (
+    "none", "slip", "pull", "separate", "limit", "two_point",
+    "to_link2", "to_joint2", "to_tip_slide", "slid_off", "to_link1", "wrap_ok",
+)
+(E_NONE, E_SLIP, E_PULL, E_SEPARATE, E_LIMIT, E_TWO_POINT,
+ E_TO_L2, E_TO_J2, E_TO_TK, E_SLID_OFF, E_TO_L1, E_WRAP_OK) = range(12)
+
+HALF_PI = 0.5 * np.pi
+TWO_POINT_TOL = 1e-10
+
+
+@dataclass
+class Params:
+    """Per-grasp constants of a batch (1-D arrays). Angles in radians.
+
+    ``y0`` is the object-centre height at first contact, so the centre is at
+    ``(xc, y0 - y)`` after a travel ``y``.
+    """
+
+    phi1: np.ndarray
+    phi2: np.ndarray
+    k1: np.ndarray
+    k2: np.ndarray
+    mu: np.ndarray
+    r: np.ndarray
+    xc: np.ndarray
+    l: np.ndarray
+    y0: np.ndarray
+
+    def take(self, idx) -> Params:
+        """The sub-batch ``idx``."""
+        return Params(**{f.name: getattr(self, f.name)[idx] for f in fields(self)})
+
+
+@dataclass
+class Eval:
+    """A solved equilibrium for a sub-batch: angles, contact point, forces, triggered event."""
+
+    ok: np.ndarray
+    u: np.ndarray
+    q1: np.ndarray
+    q2: np.ndarray
+    px: np.ndarray
+    py: np.ndarray
+    alpha: np.ndarray
+    fN: np.ndarray
+    fT: np.ndarray
+    fR: np.ndarray
+    event: np.ndarray
+
+
+def _wrap(a):
+    """Angle wrapped to ``(-pi, pi]``."""
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def _contact_angle(px, py, cx, cy):
+    """Angle ``alpha`` of a point of the circle about its centre (see module docstring)."""
+    return np.arctan2(px - cx, cy - py)
+
+
+def link1_penetrates(q1, cx, cy, r, l):
+    """True where the circle overlaps the interior of link 1 (two-point contact)."""
+    d = -cx * np.sin(q1) + cy * np.cos(q1)
+    t = cx * np.cos(q1) + cy * np.sin(q1)
+    return (np.abs(d) < r - TWO_POINT_TOL * l) & (t >= 0.0) & (t <= l)
+
+
+def _link2_penetrates(q1, q2, cx, cy, r, l):
+    """True where the circle overlaps link 2 away from joint 2 (used during link-1 travel)."""
+    j2x, j2y = l * np.cos(q1), l * np.sin(q1)
+    dx, dy = cx - j2x, cy - j2y
+    t = dx * np.cos(q2) + dy * np.sin(q2)
+    d = -dx * np.sin(q2) + dy * np.cos(q2)
+    tip_d = np.hypot(cx - j2x - l * np.cos(q2), cy - j2y - l * np.sin(q2))
+    inner = (t > 0.0) & (t <= l) & (np.abs(d) < r - TWO_POINT_TOL * l)
+    return inner | ((t > l) & (tip_d < r - TWO_POINT_TOL * l))
+
+
+def encloses(q1, tx, ty, cx, cy):
+    """Enclosure test at two-point contact (mirror symmetry about the vertical through C).
+
+    The link-1 contact lies at angle ``alpha_1 = q1`` on the circle; the second point (tip) at
+    ``alpha_T``, unwrapped counter-clockwise from ``alpha_1``. With the mirrored contacts of the
+    other finger the four points span more than 180 degrees iff ``alpha_1 < 90 < alpha_T``.
+    """
+    a_t = _contact_angle(tx, ty, cx, cy)
+    a_t = q1 + np.mod(a_t - q1, 2.0 * np.pi)
+    return (q1 < HALF_PI) & (a_t > HALF_PI)
+
+
+def wrap_test(q1, cx, cy, r, l, point="tip"):
+    """Link-1 contact rule: actuate joint 2 (link 1 held) until link 2 meets the object.
+
+    Link 2 turns counter-clockwise about joint 2 and stops on the far tangent (if it reaches)
+    or with its tip on the circle. ``point='tip'`` tests the tip of the turned link (default),
+    ``point='contact'`` tests the point where link 2 touches. Returns a bool array.
+    """
+    j2x, j2y = l * np.cos(q1), l * np.sin(q1)
+    dx, dy = cx - j2x, cy - j2y
+    dist = np.hypot(dx, dy)
+    beta = np.arctan2(dy, dx)
+    reach = dist - r <= l
+    tangent_len = np.sqrt(np.maximum(dist * dist - r * r, 0.0))
+    with np.errstate(invalid="ignore"):
+        q_tan = beta - np.arcsin(np.clip(r / dist, -1.0, 1.0))
+        q_tip = beta - np.arccos(np.clip((l * l + dist * dist - r * r) / (2 * l * dist), -1, 1))
+    tangent = tangent_len <= l
+    q2 = np.where(tangent, q_tan, q_tip)
+    if point == "tip":
+        px, py = j2x + l * np.cos(q2), j2y + l * np.sin(q2)
+    else:
+        s = np.where(tangent, tangent_len, l)
+        px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
+    return reach & encloses(q1, px, py, cx, cy)
+
+
+# -- residuals and Newton -------------------------------------------------------------------
+
+def _newton(res, u0, tol=1e-13, maxit=30, du_max=0.25):
+    """Vectorised scalar Newton iteration with a forward-difference slope.
+
+    ``res(u, idx)`` returns the residuals of the sub-batch ``idx``. Returns ``(u, ok)``.
+    """
+    u = np.array(u0, dtype=float)
+    ok = np.zeros(u.shape, dtype=bool)
+    live = np.arange(u.size)
+    eps = 1e-7
+    for _ in range(maxit):
+        if live.size == 0:
+            break
+        ul = u[live]
+        f0 = res(ul, live)
+        conv = np.abs(f0) < tol
+        ok[live[conv]] = True
+        keep = ~conv & np.isfinite(f0)
+        live, ul, f0 = live[keep], ul[keep], f0[keep]
+        if live.size == 0:
+            break
+        df = (res(ul + eps, live) - f0) / eps
+        step = np.clip(-f0 / df, -du_max, du_max)
+        good = np.isfinite(step)
+        live, ul, step = live[good], ul[good], step[good]
+        u[live] = ul + step
+    return u, ok
+
+
+def _tip_slide_state(p, y, alpha, sigma, eq5="derived"):
+    """Tip on the circle at angle ``alpha``: angles, lever quantities and the residual."""
+    cy = p.y0 - y
+    px = p.xc + p.r * np.sin(alpha)
+    py = cy - p.r * np.cos(alpha)
+    rho = np.hypot(px, py)
+    with np.errstate(invalid="ignore"):
+        gamma = np.arccos((rho * rho) / (2 * p.l * p.l) - 1.0)
+    psi = np.arctan2(py, px)
+    q1 = psi - 0.5 * gamma
+    q2 = q1 + gamma
+    th1, th2 = q1 - p.phi1, gamma - p.phi2
+    b2 = -alpha if eq5 == "derived" else alpha
+    a2 = np.cos(q2 + b2) - sigma * p.mu * np.sin(q2 + b2)
+    a1 = np.cos(psi - alpha) - sigma * p.mu * np.sin(psi - alpha)
+    res = (p.k2 * th2 * rho * a1 - p.k1 * th1 * p.l * a2) / (p.k2 * p.l)
+    return px, py, q1, q2, th1, th2, rho, a1, a2, res
+
+
+def _link2_state(p, y, q1):
+    """Link 2 tangent to the circle for a given link-1 angle ``q1``."""
+    cy = p.y0 - y
+    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
+    dx, dy = p.xc - j2x, cy - j2y
+    dist = np.hypot(dx, dy)
+    with np.errstate(invalid="ignore"):
+        q2 = np.arctan2(dy, dx) - np.arcsin(p.r / dist)
+        s = np.sqrt(dist * dist - p.r * p.r)
+    gamma = _wrap(q2 - q1)
+    th1, th2 = q1 - p.phi1, gamma - p.phi2
+    fN = -p.k2 * th2 / s
+    res = (p.k1 * th1 + fN * (p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma))) / p.k2
+    return j2x, j2y, q2, s, fN, res
+
+
+# -- the cases ------------------------------------------------------------------------------
+
+def _eval_tip_stick(p, y, aux, opts):
+    cy = p.y0 - y
+    px = aux["psx"]
+    py = aux["psy"] - (y - aux["ys"])
+    alpha = aux["alpha_s"]
+    rho = np.hypot(px, py)
+    cg = (rho * rho) / (2 * p.l * p.l) - 1.0
+    ok = np.abs(cg) <= 1.0
+    gamma = np.arccos(np.clip(cg, -1.0, 1.0))
+    psi = np.arctan2(py, px)
+    q1 = psi - 0.5 * gamma
+    q2 = q1 + gamma
+    th1, th2 = q1 - p.phi1, gamma - p.phi2
+    c2, s2 = np.cos(q2 - alpha), np.sin(q2 - alpha)
+    c1, s1 = np.cos(psi - alpha), np.sin(psi - alpha)
+    det = p.l * rho * (s2 * c1 - c2 * s1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fN = (rho * s1 * p.k2 * th2 - p.l * s2 * p.k1 * th1) / det
+        fT = (-p.l * c2 * p.k1 * th1 + rho * c1 * p.k2 * th2) / det
+    zero = (th1 == 0.0) & (th2 == 0.0)
+    fN = np.where(zero, 0.0, fN)
+    fT = np.where(zero, 0.0, fT)
+    ok &= np.isfinite(fN) & np.isfinite(fT)
+    mu = p.mu
+    ev = np.zeros(y.shape, dtype=np.int8)
+    ev[s2 < 0.0] = E_TO_L2
+    ev[link1_penetrates(q1, p.xc, cy, p.r, p.l)] = E_TWO_POINT
+    ev[q1 < 0.0] = E_LIMIT
+    slip = np.abs(fT) > mu * fN
+    pull = (fN < 0.0) & (np.abs(fT) <= mu * np.abs(fN))
+    ev[slip] = E_SLIP
+    ev[pull] = E_PULL
+    fR = np.hypot(fN, fT)
+    return Eval(ok, aux["u"], q1, q2, px, py, alpha, fN, fT, fR, ev)
+
+
+def _tip_slide_events(p, y, q1, q2, alpha, fN):
+    cy = p.y0 - y
+    rel = _wrap(q2 - alpha)
+    ev = np.zeros(y.shape, dtype=np.int8)
+    ev[np.cos(rel) < 0.0] = E_SLID_OFF
+    ev[np.sin(rel) < 0.0] = E_TO_L2
+    ev[link1_penetrates(q1, p.xc, cy, p.r, p.l)] = E_TWO_POINT
+    ev[q1 < 0.0] = E_LIMIT
+    ev[fN < 0.0] = E_SEPARATE
+    return ev
+
+
+def _eval_tip_slide(p, y, aux, opts):
+    sigma = aux["sigma"]
+    eq5 = opts.eq5
+
+    def res(u, idx):
+        return _tip_slide_state(p.take(idx), y[idx], u, sigma[idx], eq5)[-1]
+
+    alpha, ok = _newton(res, aux["u"])
+    px, py, q1, q2, th1, th2, rho, a1, a2, _ = _tip_slide_state(p, y, alpha, sigma, eq5)
+    fN = -(p.k1 * th1 * rho * a1 + p.k2 * th2 * p.l * a2) / ((rho * a1) ** 2 + (p.l * a2) ** 2)
+    ok &= np.isfinite(fN) & np.isfinite(q1)
+    fT = sigma * p.mu * fN
+    ev = _tip_slide_events(p, y, q1, q2, alpha, fN)
+    return Eval(ok, alpha, q1, q2, px, py, alpha, fN, fT, np.abs(fN) * np.hypot(1.0, p.mu), ev)
+
+
+def _eval_link2(p, y, aux, opts):
+    def res(u, idx):
+        return _link2_state(p.take(idx), y[idx], u)[-1]
+
+    q1, ok = _newton(res, aux["u"])
+    j2x, j2y, q2, s, fN, _ = _link2_state(p, y, q1)
+    ok &= np.isfinite(fN) & np.isfinite(q2)
+    cy = p.y0 - y
+    ev = np.zeros(y.shape, dtype=np.int8)
+    ev[s > p.l] = E_TO_TK
+    ev[link1_penetrates(q1, p.xc, cy, p.r, p.l)] = E_TWO_POINT
+    ev[q1 < 0.0] = E_LIMIT
+    ev[fN < 0.0] = E_SEPARATE
+    px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
+    fR = np.abs(fN) * np.hypot(1.0, p.mu)
+    return Eval(ok, q1, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev)
+
+
+def _eval_joint2(p, y, aux, opts):
+    cy = p.y0 - y
+    rc = np.hypot(p.xc, cy)
+    m = (rc * rc + p.l * p.l - p.r * p.r) / (2.0 * p.l * rc)
+    ok = np.abs(m) <= 1.0
+    q1 = np.arctan2(cy, p.xc) + aux["u"] * np.arccos(np.clip(m, -1.0, 1.0))
+    q2 = q1 + p.phi2
+    th1 = q1 - p.phi1
+    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
+    alpha = _contact_angle(j2x, j2y, p.xc, cy)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fN = -p.k1 * th1 / (p.l * (np.cos(q1 - alpha) - p.mu * np.sin(q1 - alpha)))
+    ok &= np.isfinite(fN)
+    dx, dy = p.xc - j2x, cy - j2y
+    ev = np.zeros(y.shape, dtype=np.int8)
+    ev[dx * np.cos(q2) + dy * np.sin(q2) > 0.0] = E_TO_L2
+    ev[dx * np.cos(q1) + dy * np.sin(q1) < 0.0] = E_TO_L1
+    ev[q1 < 0.0] = E_LIMIT
+    ev[fN < 0.0] = E_SEPARATE
+    fR = np.abs(fN) * np.hypot(1.0, p.mu)
+    return Eval(ok, aux["u"], q1, q2, j2x, j2y, alpha, fN, p.mu * fN, fR, ev)
+
+
+def _eval_link1(p, y, aux, opts):
+    cy = p.y0 - y
+    rc = np.hypot(p.xc, cy)
+    delta = np.arctan2(p.xc, cy)
+    ok = rc >= p.r
+    q1 = np.arccos(np.clip(p.r / rc, -1.0, 1.0)) - delta
+    a1 = np.sqrt(np.maximum(rc * rc - p.r * p.r, 0.0))
+    th1 = q1 - p.phi1
+    q2 = q1 + p.phi2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fN = -p.k1 * th1 / a1
+    ok &= np.isfinite(fN)
+    fR = np.abs(fN) * (np.hypot(1.0, p.mu) if opts.link1_force == "kinetic" else 1.0)
+    ev = np.zeros(y.shape, dtype=np.int8)
+    if opts.link1 == "repeat":
+        ev[wrap_test(q1, p.xc, cy, p.r, p.l, "tip")] = E_WRAP_OK
+    ev[a1 > p.l] = E_TO_L2
+    ev[_link2_penetrates(q1, q2, p.xc, cy, p.r, p.l) & (a1 <= p.l)] = E_TWO_POINT
+    ev[q1 < 0.0] = E_LIMIT
+    ev[th1 > 0.0] = E_SEPARATE
+    px, py = a1 * np.cos(q1), a1 * np.sin(q1)
+    return Eval(ok, aux["u"], q1, q2, px, py, q1, fN, p.mu * fN, fR, ev)
+
+
+_EVALUATORS = (_eval_tip_stick, _eval_tip_slide, _eval_link2, _eval_joint2, _eval_link1)
+
+
+def evaluate(case: int, p: Params, y: np.ndarray, aux: dict, opts) -> Eval:
+    """Solve the equilibrium of contact case ``case`` at travel ``y`` for a sub-batch.
+
+    ``aux`` holds the per-grasp case data (``u`` = Newton guess or branch, ``sigma`` = slip
+    direction, ``psx, psy, ys, alpha_s`` = where the tip stuck). ``opts`` is a
+    :class:`grasplib.simulate.Options`.
+    """
+    return _EVALUATORS[case](p, y, aux, opts)
+
+
+def _tip_slide_valid(p, y, alpha, sigma, q1, q2, fN):
+    rel = _wrap(q2 - alpha)
+    return np.isfinite(fN) & (fN > 0.0) & (q1 >= 0.0) & (rel >= 0.0) & (rel < HALF_PI)
+
+
+def solve_tip_slide_from_rest(p, y, alpha0, sigma, eq5="derived", maxit=60):
+    """Sliding-tip equilibrium found by Newton from the undeflected finger (the "snap").
+
+    Solves the four equations (tip on the circle, two torque balances) in
+    ``(theta1, theta2, alpha, f_N)`` starting from ``(0, 0, alpha0, 1e-3)``, as happens when a
+    stuck tip breaks away and the stored spring energy is released. Returns ``(alpha, ok)``;
+    ``ok`` also requires a valid sliding contact (``f_N > 0``, ``q1 >= 0``, the centre on the
+    inner side of link 2, elbow branch ``gamma >= 0``).
+    """
+    n = y.size
+    z = np.zeros((n, 4))
+    z[:, 2] = alpha0
+    z[:, 3] = 1e-3 * p.k2 / p.l
+    cy = p.y0 - y
+    fscale = p.k2 / p.l
+
+    def resid(zz):
+        th1, th2, al, fn = zz.T
+        q1 = p.phi1 + th1
+        q2 = q1 + p.phi2 + th2
+        tx = p.l * (np.cos(q1) + np.cos(q2))
+        ty = p.l * (np.sin(q1) + np.sin(q2))
+        psi = np.arctan2(ty, tx)
+        rho = np.hypot(tx, ty)
+        b2 = -al if eq5 == "derived" else al
+        a2 = np.cos(q2 + b2) - sigma * p.mu * np.sin(q2 + b2)
+        a1 = np.cos(psi - al) - sigma * p.mu * np.sin(psi - al)
+        return np.stack([
+            (tx - p.xc - p.r * np.sin(al)) / p.l,
+            (ty - cy + p.r * np.cos(al)) / p.l,
+            (p.k2 * th2 + p.l * fn * a2) / p.k2,
+            (p.k1 * th1 + rho * fn * a1) / p.k2,
+        ], axis=1)
+
+    conv = np.zeros(n, dtype=bool)
+    for _ in range(maxit):
+        f = resid(z)
+        conv = np.all(np.abs(f) < 1e-13, axis=1)
+        if np.all(conv | ~np.all(np.isfinite(f), axis=1)):
+            break
+        jac = np.empty((n, 4, 4))
+        for j in range(4):
+            dz = np.zeros((n, 4))
+            dz[:, j] = 1e-7 * (fscale if j == 3 else 1.0)
+            jac[:, :, j] = (resid(z + dz) - f) / dz[:, j:j + 1]
+        with np.errstate(all="ignore"):
+            try:
+                step = np.linalg.solve(jac, -f[..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                step = np.full_like(z, np.nan)
+                for i in range(n):
+                    try:
+                        step[i] = np.linalg.solve(jac[i], -f[i])
+                    except np.linalg.LinAlgError:
+                        pass
+        step = np.where(conv[:, None], 0.0, step)
+        z = z + np.clip(step, -0.5, 0.5)
+    f = resid(z)
+    conv = np.all(np.abs(f) < 1e-11, axis=1)
+    th1, th2, al, fn = z.T
+    q1 = p.phi1 + th1
+    q2 = q1 + p.phi2 + th2
+    gamma = q2 - q1
+    ok = conv & (gamma >= -1e-12) & (gamma <= np.pi)
+    ok &= _tip_slide_valid(p, y, al, sigma, q1, q2, fn)
+    return al, ok
+
+
+def torque_residuals(q1, q2, px, py, alpha, fN, fT, on_link2, k1, k2, phi1, phi2, l=1.0):
+    """Joint torque-balance residuals ``J^T F - K theta`` computed from first principles.
+
+    ``F = f_N n_f - f_T t`` acts at ``(px, py)``, on link 2 where ``on_link2`` (else on link 1,
+    which does not load joint 2). Returns ``(res1, res2)`` in the unit of the torques.
+    Independent of the case solvers; used by the tests.
+    """
+    nfx, nfy = np.sin(alpha), -np.cos(alpha)
+    tx, ty = np.cos(alpha), np.sin(alpha)
+    fx = fN * nfx - fT * tx
+    fy = fN * nfy - fT * ty
+    j2x, j2y = l * np.cos(q1), l * np.sin(q1)
+    tau1 = px * fy - py * fx
+    tau2 = (px - j2x) * fy - (py - j2y) * fx
+    tau2 = np.where(on_link2, tau2, 0.0)
+    th1 = q1 - phi1
+    th2 = _wrap(q2 - q1) - phi2
+    return tau1 - k1 * th1, tau2 - k2 * th2

@@ -1,0 +1,257 @@
+"""Finger kinematics and the geometry of the rest finger against a circular object.
+
+Conventions (used throughout :mod:`grasplib`)
+---------------------------------------------
+* Planar frame fixed to the robot. The base joint of the simulated finger is the origin, on the
+  grasper centreline ``x = 0``; ``+y`` is the approach direction and ``+x`` points from the
+  centreline towards the simulated finger. The other finger is its mirror image (not simulated).
+* Absolute link angles, counter-clockwise from ``+x``: ``q1 = phi1 + theta1`` and
+  ``q2 = q1 + phi2 + theta2``. A negative deflection ``theta`` opens the finger.
+* Both links have length ``l``. Public functions take angles in degrees; the ``_rad`` helpers
+  and everything in :mod:`grasplib.contact` work in radians.
+* A point of the circle with centre ``C`` is named by its angle ``alpha``:
+  ``P = C + r (sin alpha, -cos alpha)``; ``alpha = 0`` is the point nearest the grasper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._checks import check_positive, check_range
+
+__all__ = [
+    "Finger",
+    "forward_kinematics",
+    "tip_inverse_kinematics",
+    "bounding_box",
+    "phi2_for_aspect",
+    "first_contact",
+    "CONTACT_KINDS",
+]
+
+#: Names of the first-contact kinds returned by :func:`first_contact` (index = code).
+CONTACT_KINDS = ("none", "link1", "tip", "link2", "joint2", "outside")
+K_NONE, K_LINK1, K_TIP, K_LINK2, K_JOINT2, K_OUTSIDE = range(6)
+
+
+def forward_kinematics(q1, q2, l=1.0):
+    """Joint-2 and tip positions for absolute link angles ``q1, q2`` (radians).
+
+    Returns ``(j2x, j2y, tx, ty)`` as arrays broadcast from the inputs (eq. 3 of the paper).
+    """
+    q1 = np.asarray(q1, dtype=float)
+    q2 = np.asarray(q2, dtype=float)
+    j2x, j2y = l * np.cos(q1), l * np.sin(q1)
+    return j2x, j2y, j2x + l * np.cos(q2), j2y + l * np.sin(q2)
+
+
+def tip_inverse_kinematics(x2, y2, l=1.0):
+    """Absolute link angles that put the tip at ``(x2, y2)``, elbow branch ``gamma >= 0``.
+
+    ``gamma = q2 - q1`` is the relative angle of joint 2 (eq. 1 of the paper). Returns
+    ``(q1, q2, ok)`` in radians; ``ok`` is False where the point is out of reach (``|P| > 2 l``).
+    """
+    x2 = np.asarray(x2, dtype=float)
+    y2 = np.asarray(y2, dtype=float)
+    cg = (x2 * x2 + y2 * y2) / (2.0 * l * l) - 1.0
+    ok = (cg <= 1.0) & (cg >= -1.0)
+    gamma = np.arccos(np.clip(cg, -1.0, 1.0))
+    q1 = np.arctan2(y2, x2) - 0.5 * gamma
+    return q1, q1 + gamma, ok
+
+
+def bounding_box(phi1_deg, phi2_deg, l=1.0):
+    """Rest bounding box ``(x_box, y_box)`` of one finger: the tip position at rest."""
+    p1 = np.radians(phi1_deg)
+    p2 = np.radians(phi2_deg)
+    _, _, tx, ty = forward_kinematics(p1, p1 + p2, l)
+    return tx, ty
+
+
+def phi2_for_aspect(phi1_deg, aspect):
+    """Rest angle ``phi2`` (degrees) that gives ``y_box / x_box = aspect`` for a given ``phi1``.
+
+    With equal links the tip lies at angle ``phi1 + phi2 / 2`` from the base, so
+    ``aspect = tan(phi1 + phi2 / 2)`` and ``phi2 = 2 (atan(aspect) - phi1)``. The result may fall
+    outside ``[0, 90]``; callers decide what to do with such cells.
+    """
+    return 2.0 * (np.degrees(np.arctan(np.asarray(aspect, dtype=float))) - np.asarray(phi1_deg))
+
+
+@dataclass(frozen=True)
+class Finger:
+    """One compliant two-link finger (the other is its mirror image).
+
+    Parameters
+    ----------
+    phi1, phi2 : float
+        Spring rest angles in degrees, each in ``[0, 90]``: ``phi1`` of link 1 from the
+        ``+x`` axis, ``phi2`` of link 2 relative to link 1.
+    k_ratio : float
+        Stiffness ratio ``k1 / k2`` (> 0). Only the ratio changes the deflections.
+    mu : float
+        Coulomb friction coefficient (static = kinetic), ``>= 0``.
+    length : float
+        Link length ``l`` (> 0), in any unit (metres for dimensional results). Object radius
+        and position passed to :func:`grasplib.simulate` are in the same unit.
+    k1 : float, optional
+        Absolute base-joint stiffness in N m / rad (> 0). Only needed for forces in newtons;
+        then ``k2 = k1 / k_ratio``. Normalised results never depend on it.
+    """
+
+    phi1: float
+    phi2: float
+    k_ratio: float = 0.1
+    mu: float = 2.0
+    length: float = 1.0
+    k1: float | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "phi1", check_range("phi1 (degrees)", self.phi1, 0.0, 90.0))
+        object.__setattr__(self, "phi2", check_range("phi2 (degrees)", self.phi2, 0.0, 90.0))
+        object.__setattr__(self, "k_ratio", check_positive("k_ratio (k1/k2)", self.k_ratio))
+        object.__setattr__(self, "mu", check_positive("mu", self.mu, allow_zero=True))
+        object.__setattr__(self, "length", check_positive("length (l)", self.length))
+        if self.k1 is not None:
+            object.__setattr__(self, "k1", check_positive("k1 (N m/rad)", self.k1))
+
+    # -- constructors -----------------------------------------------------------------------
+    @classmethod
+    def from_width(
+        cls,
+        phi1: float,
+        aspect: float,
+        k_ratio: float = 0.1,
+        mu: float = 2.0,
+        x_box: float = 1.0,
+        k1: float | None = None,
+    ) -> Finger:
+        """Finger of the width parameterisation: ``phi1`` and ``aspect = y_box / x_box``.
+
+        The link length is chosen so that the rest width is ``x_box`` (default 1, i.e. all
+        lengths normalised by ``x_box``). Raises ``ValueError`` if the implied ``phi2`` is
+        outside ``[0, 90]`` degrees.
+        """
+        check_range("phi1 (degrees)", phi1, 0.0, 90.0)
+        check_positive("aspect (y_box/x_box)", aspect)
+        check_positive("x_box", x_box)
+        phi2 = float(phi2_for_aspect(phi1, aspect))
+        if phi2 < -1e-9 or phi2 > 90.0 + 1e-9:
+            raise ValueError(
+                f"aspect (y_box/x_box) = {aspect} with phi1 = {phi1} deg needs phi2 = {phi2:.2f} deg, "
+                "outside [0, 90]; valid aspects are tan(phi1) .. tan(phi1 + 45 deg)"
+            )
+        phi2 = min(max(phi2, 0.0), 90.0)
+        unit_width = math.cos(math.radians(phi1)) + math.cos(math.radians(phi1 + phi2))
+        return cls(phi1, phi2, k_ratio, mu, length=x_box / unit_width, k1=k1)
+
+    # -- derived quantities -----------------------------------------------------------------
+    @property
+    def k2(self) -> float | None:
+        """Absolute middle-joint stiffness (N m / rad), or None when ``k1`` is not given."""
+        return None if self.k1 is None else self.k1 / self.k_ratio
+
+    @property
+    def k_total(self) -> float | None:
+        """Series stiffness ``k_T = k1 k2 / (k1 + k2)`` (N m / rad), or None (eq. 6)."""
+        return None if self.k1 is None else self.k1 / (1.0 + self.k_ratio)
+
+    @property
+    def x_box(self) -> float:
+        """Rest width of the finger (tip x at rest), in units of ``length``."""
+        return float(bounding_box(self.phi1, self.phi2, self.length)[0])
+
+    @property
+    def y_box(self) -> float:
+        """Rest height of the finger (tip y at rest), in units of ``length``."""
+        return float(bounding_box(self.phi1, self.phi2, self.length)[1])
+
+    @property
+    def aspect(self) -> float:
+        """``y_box / x_box`` of the rest finger."""
+        return self.y_box / self.x_box
+
+    def forward(self, theta1=0.0, theta2=0.0):
+        """Joint-2 and tip positions for deflections in degrees: ``(j2x, j2y, tx, ty)``."""
+        q1 = np.radians(self.phi1 + np.asarray(theta1, dtype=float))
+        q2 = q1 + np.radians(self.phi2 + np.asarray(theta2, dtype=float))
+        return forward_kinematics(q1, q2, self.length)
+
+    def inverse_tip(self, x2, y2):
+        """Deflections ``(theta1, theta2, ok)`` in degrees that put the tip at ``(x2, y2)``."""
+        q1, q2, ok = tip_inverse_kinematics(x2, y2, self.length)
+        th1 = np.degrees(q1) - self.phi1
+        th2 = np.degrees(q2 - q1) - self.phi2
+        return th1, th2, ok
+
+
+def _segment_candidates(ax, ay, q, xc, r, l):
+    """Highest centre heights at which a circle on the line ``x = xc`` is tangent to the interior
+    of the segment from ``A`` along angle ``q``; inner side (centre on the side of the inner
+    normal) and outer side. Returns ``(y_inner, y_outer)``, ``-inf`` where not tangent inside
+    the segment."""
+    c, s = np.cos(q), np.sin(q)
+    out = []
+    for side in (1.0, -1.0):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            y = ay + (side * r + (xc - ax) * s) / c
+        foot = (xc - ax) * c + (y - ay) * s
+        valid = (np.abs(c) > 1e-12) & (foot >= 0.0) & (foot <= l) & np.isfinite(y)
+        out.append(np.where(valid, y, -np.inf))
+    return out
+
+
+def _vertex_candidate(px, py, xc, r):
+    dx = xc - px
+    with np.errstate(invalid="ignore"):
+        y = py + np.sqrt(r * r - dx * dx)
+    return np.where(np.abs(dx) <= r, y, -np.inf)
+
+
+def first_contact(phi1, phi2, r, xc, l=1.0, below=np.inf):
+    """Where a circle descending along ``x = xc`` first meets the rest finger.
+
+    Parameters
+    ----------
+    phi1, phi2 : array_like
+        Rest angles in radians.
+    r, xc : array_like
+        Object radius and lateral offset of its centre (same unit as ``l``).
+    below : array_like
+        Only contacts with centre height ``<= below`` are considered (used after a separation).
+
+    Returns
+    -------
+    y0 : ndarray
+        Centre height at first contact (``-inf`` where there is none).
+    kind : ndarray of int
+        Index into :data:`CONTACT_KINDS`. ``outside`` means the object meets the outer face of
+        a link, the base point, or the back of the elbow: it cannot be grasped.
+    """
+    phi1, phi2, r, xc, below = np.broadcast_arrays(
+        *(np.asarray(a, dtype=float) for a in (phi1, phi2, r, xc, below))
+    )
+    q1, q2 = phi1, phi1 + phi2
+    j2x, j2y, tx, ty = forward_kinematics(q1, q2, l)
+    zero = np.zeros_like(q1)
+    l1_in, l1_out = _segment_candidates(zero, zero, q1, xc, r, l)
+    l2_in, l2_out = _segment_candidates(j2x, j2y, q2, xc, r, l)
+    v_tip = _vertex_candidate(tx, ty, xc, r)
+    v_j2 = _vertex_candidate(j2x, j2y, xc, r)
+    v_o = _vertex_candidate(zero, zero, xc, r)
+    # order matters only for exact ties: interior tangency first
+    cands = np.stack([l1_in, v_tip, l2_in, v_j2, l1_out, l2_out, v_o])
+    cands = np.where(cands <= below + 1e-12, cands, -np.inf)
+    which = np.argmax(cands, axis=0)
+    y0 = np.take_along_axis(cands, which[None], axis=0)[0]
+    kind = np.array([K_LINK1, K_TIP, K_LINK2, K_JOINT2, K_OUTSIDE, K_OUTSIDE, K_OUTSIDE])[which]
+    # a tip or elbow contact is graspable only with the centre on the inner side of the links
+    n2_side = -(xc - j2x) * np.sin(q2) + (y0 - j2y) * np.cos(q2)
+    n1_side = -xc * np.sin(q1) + y0 * np.cos(q1)
+    kind = np.where((kind == K_TIP) & (n2_side <= 0.0), K_OUTSIDE, kind)
+    kind = np.where((kind == K_JOINT2) & ((n1_side <= 0.0) | (n2_side <= 0.0)), K_OUTSIDE, kind)
+    kind = np.where(np.isfinite(y0), kind, K_NONE)
+    return y0, kind

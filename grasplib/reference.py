@@ -1,0 +1,753 @@
+"""Scalar reference implementation of the default reading (MODEL.md sections 1-8).
+
+This module is a deliberately plain, slow, self-contained re-implementation of the grasp
+simulation of Dollar & Howe (2005) exactly as the project's modelling notes describe it:
+the robot advances in fixed travel steps ``dy``; at every step the current contact state is
+solved (closed forms for link-1 tangency and the stuck tip, one ``scipy.optimize.root`` solve
+for link-2 contact, the sliding tip and the joint-2 vertex), then the events and transitions
+of MODEL.md section 6 are checked in the stated order.
+
+It exists as a baseline for benchmarks and as an independent cross-check of the fast solver.
+It imports nothing from the rest of :mod:`grasplib`.
+
+Units: link length l = 1, k2 = 1, k1 = ``k_ratio``; forces are reported as f_R l / k_T with
+k_T = k1 k2 / (k1 + k2).  Angles are in degrees in the public API, radians inside.
+
+Contact-state names used in ``cases``:
+
+``"L1"``  inner face of link 1 (link 2 unloaded),
+``"L2"``  inner face of link 2,
+``"TS"``  tip sticking (static friction),
+``"TK"``  tip sliding (kinetic friction),
+``"J2"``  joint-2 vertex,
+``"free"`` finger back at rest after a separation, object moving towards the next contact,
+``"L1+L2"``, ``"L1+tip"``, ``"L2+L1"``, ``"tip+L1"``  the final two-point contact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import root
+
+__all__ = ["reference_simulate", "reference_grasp_range", "OUTCOMES", "FIRST_CONTACTS"]
+
+OUTCOMES = (
+    "enveloping",
+    "not_enveloping",
+    "link1_wrap_failed",
+    "deflection_limit",
+    "no_contact",
+    "outside",
+    "slid_off",
+    "escaped",
+    "max_travel",
+    "solver_failure",
+)
+FIRST_CONTACTS = ("tip", "link2", "link1", "joint2", "none")
+
+L = 1.0  # link length
+K2 = 1.0  # stiffness of joint 2
+PEN_TOL = 1e-10  # penetration tolerance for two-point detection (MODEL.md section 6)
+RES_TOL = 1e-9  # accepted residual of a root solve
+HALF_PI = 0.5 * math.pi
+TWO_PI = 2.0 * math.pi
+
+
+class _SolverFailure(Exception):
+    """Raised when a mandatory root solve does not converge."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Geometry helpers
+# ---------------------------------------------------------------------------------------------
+
+
+def _unit(q: float) -> tuple[float, float]:
+    """Unit vector at angle ``q`` (rad) from +x."""
+    return math.cos(q), math.sin(q)
+
+
+def _normal(q: float) -> tuple[float, float]:
+    """Inner normal (-sin q, cos q) of a link at angle ``q``."""
+    return -math.sin(q), math.cos(q)
+
+
+def _dot(a: tuple[float, float], b: tuple[float, float]) -> float:
+    return a[0] * b[0] + a[1] * b[1]
+
+
+def _cross(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Planar cross product a x b = a_x b_y - a_y b_x (CCW positive)."""
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def _sub(a: tuple[float, float], b: tuple[float, float]) -> tuple[float, float]:
+    return a[0] - b[0], a[1] - b[1]
+
+
+def _kinematics(
+    th1: float, th2: float, phi1: float, phi2: float
+) -> tuple[float, float, tuple[float, float], tuple[float, float]]:
+    """Forward kinematics (eq. 3): absolute angles q1, q2, joint 2 and tip positions."""
+    q1 = phi1 + th1
+    q2 = q1 + phi2 + th2
+    j2 = (L * math.cos(q1), L * math.sin(q1))
+    tip = (j2[0] + L * math.cos(q2), j2[1] + L * math.sin(q2))
+    return q1, q2, j2, tip
+
+
+def _alpha_of(p: tuple[float, float], c: tuple[float, float]) -> float:
+    """Contact angle of point ``p`` about centre ``c``: p - c ~ (sin a, -cos a) (MODEL.md 2)."""
+    return math.atan2(p[0] - c[0], -(p[1] - c[1]))
+
+
+def _segment_distance(
+    c: tuple[float, float], a: tuple[float, float], q: float
+) -> tuple[float, float]:
+    """Distance from ``c`` to the segment a -> a + l u(q) and the unclamped foot parameter."""
+    u = _unit(q)
+    t = _dot(_sub(c, a), u)
+    tc = min(max(t, 0.0), L)
+    p = (a[0] + tc * u[0], a[1] + tc * u[1])
+    return math.hypot(c[0] - p[0], c[1] - p[1]), t
+
+
+def _unwrap_ccw(alpha: float, ref: float) -> float:
+    """Angle ``alpha`` unwrapped counter-clockwise from ``ref``: ref + ((alpha - ref) mod 2 pi)."""
+    return ref + (alpha - ref) % TWO_PI
+
+
+def _enclosure_ok(alpha1: float, alpha_t: float) -> bool:
+    """Enclosure test alpha_1 < 90 deg < alpha_T* (MODEL.md 7.1, 7.2)."""
+    return alpha1 < HALF_PI < _unwrap_ccw(alpha_t, alpha1)
+
+
+def _link1_test(q1: float, j2: tuple[float, float], c: tuple[float, float], r: float) -> bool:
+    """Joint-2 actuation test at the instant a link-1 contact begins (MODEL.md 7.1)."""
+    d_vec = _sub(c, j2)
+    d = math.hypot(*d_vec)
+    if d <= r or d - r > L:
+        return False  # J2 inside the object, or link 2 cannot reach it
+    base = math.atan2(d_vec[1], d_vec[0])
+    if math.sqrt(d * d - r * r) <= L:
+        q2p = base - math.asin(r / d)  # far tangent: link 2 touches with its side
+    else:
+        cos_arg = (L * L + d * d - r * r) / (2.0 * L * d)
+        q2p = base - math.acos(min(1.0, max(-1.0, cos_arg)))  # link 2 touches with its tip
+    tip_p = (j2[0] + L * math.cos(q2p), j2[1] + L * math.sin(q2p))
+    return _enclosure_ok(q1, _alpha_of(tip_p, c))
+
+
+def _rest_overlaps(phi1: float, phi2: float, c: tuple[float, float], r: float) -> bool:
+    """Whether the undeflected finger intersects the open disc at ``c``."""
+    q1, q2, j2, _ = _kinematics(0.0, 0.0, phi1, phi2)
+    d1, _ = _segment_distance(c, (0.0, 0.0), q1)
+    d2, _ = _segment_distance(c, j2, q2)
+    return min(d1, d2) < r - PEN_TOL
+
+
+# ---------------------------------------------------------------------------------------------
+# First contact (MODEL.md section 4)
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Contact:
+    """A first-contact candidate: centre height and the touched feature."""
+
+    y: float
+    feature: str  # "L1", "L1_outer", "L2", "L2_outer", "O", "J2", "tip"
+
+
+def _first_contact(
+    phi1: float, phi2: float, r: float, x_c: float, y_max: float = math.inf
+) -> _Contact | None:
+    """Highest centre height <= ``y_max`` at which the circle on x = x_c touches the rest finger."""
+    q1, q2, j2, tip = _kinematics(0.0, 0.0, phi1, phi2)
+    cands: list[_Contact] = []
+    for a, q, name in (((0.0, 0.0), q1, "L1"), (j2, q2, "L2")):
+        cq, sq = math.cos(q), math.sin(q)
+        if abs(cq) < 1e-12:
+            continue
+        for s, suffix in ((1.0, ""), (-1.0, "_outer")):
+            y = a[1] + (s * r + (x_c - a[0]) * sq) / cq
+            t = (x_c - a[0]) * cq + (y - a[1]) * sq
+            if 0.0 <= t <= L:
+                cands.append(_Contact(y, name + suffix))
+    for p, name in (((0.0, 0.0), "O"), (j2, "J2"), (tip, "tip")):
+        dx = x_c - p[0]
+        if abs(dx) <= r:
+            cands.append(_Contact(p[1] + math.sqrt(r * r - dx * dx), name))
+    cands = [cd for cd in cands if cd.y <= y_max]
+    if not cands:
+        return None
+    return max(cands, key=lambda cd: cd.y)
+
+
+# ---------------------------------------------------------------------------------------------
+# Contact-state solutions (MODEL.md section 5)
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Sol:
+    """A solved finger configuration in one contact state."""
+
+    case: str
+    th1: float
+    th2: float
+    fn: float  # normal force
+    ft: float = 0.0  # tangential force (tip states; positive pushes the tip to smaller alpha)
+    alpha: float = 0.0  # contact angle on the object
+    s: float = 0.0  # contact position along the link (a1 for L1, s for L2)
+    sigma: float = 1.0  # slip direction of a sliding tip
+    p_stuck: tuple[float, float] = (0.0, 0.0)  # stuck material point at travel y_s (TS)
+    y_stuck: float = 0.0
+
+    def force(self, mu: float) -> float:
+        """Resultant contact force f_R (not normalised)."""
+        if self.case == "TS":
+            return math.hypot(self.fn, self.ft)
+        return max(self.fn, 0.0) * math.sqrt(1.0 + mu * mu)
+
+
+def _solve(fun, x0: list[float]) -> np.ndarray | None:
+    """One root solve; returns the solution or None if it did not converge."""
+    with np.errstate(all="ignore"):
+        sol = root(fun, np.asarray(x0, dtype=float), method="hybr", options={"xtol": 1e-13})
+        if not np.all(np.isfinite(sol.x)):
+            return None
+        res = np.max(np.abs(fun(sol.x)))
+    if not np.isfinite(res) or res > RES_TOL:
+        return None
+    return sol.x
+
+
+def _solve_l1(x_c: float, yc: float, r: float, q1_prev: float, phi1: float, k1: float) -> _Sol:
+    """Link-1 tangency (closed form, root nearest the previous q1)."""
+    rho = math.hypot(x_c, yc)
+    if rho < r:
+        raise _SolverFailure("L1: centre closer to the base than r")
+    delta = math.atan2(x_c, yc)
+    a = math.acos(r / rho)
+    roots = (a - delta, -a - delta)
+
+    def dist(q: float) -> float:
+        return abs((q - q1_prev + math.pi) % TWO_PI - math.pi)
+
+    q1 = min(roots, key=dist)
+    a1 = x_c * math.cos(q1) + yc * math.sin(q1)
+    th1 = q1 - phi1
+    fn = -k1 * th1 / a1 if a1 != 0.0 else math.inf
+    return _Sol("L1", th1, 0.0, fn, alpha=q1, s=a1)
+
+
+def _l2_residual(x, c, r, phi1, phi2, k1, mu):
+    th1, th2, fn = x
+    q1, q2, j2, _ = _kinematics(th1, th2, phi1, phi2)
+    d = _sub(c, j2)
+    s = _dot(d, _unit(q2))
+    gamma = phi2 + th2
+    return [
+        _dot(d, _normal(q2)) - r,
+        K2 * th2 + fn * s,
+        k1 * th1 + fn * (L * math.cos(gamma) + s) + mu * fn * L * math.sin(gamma),
+    ]
+
+
+def _solve_l2(prev: _Sol, c, r, phi1, phi2, k1, mu) -> _Sol:
+    """Link-2 contact: Newton (hybr) from the previous step."""
+    x = _solve(lambda v: _l2_residual(v, c, r, phi1, phi2, k1, mu), [prev.th1, prev.th2, prev.fn])
+    if x is None:
+        raise _SolverFailure("L2 solve did not converge")
+    th1, th2, fn = (float(v) for v in x)
+    q1, q2, j2, _ = _kinematics(th1, th2, phi1, phi2)
+    s = _dot(_sub(c, j2), _unit(q2))
+    return _Sol("L2", th1, th2, fn, alpha=q2, s=s)
+
+
+def _solve_ts(prev: _Sol, y: float, phi1, phi2, k1) -> _Sol:
+    """Stuck tip: closed-form inverse kinematics (eq. 1) and the 2x2 force balance."""
+    px, py = prev.p_stuck[0], prev.p_stuck[1] - (y - prev.y_stuck)
+    rho2 = px * px + py * py
+    cos_g = rho2 / (2.0 * L * L) - 1.0
+    if not -1.0 <= cos_g <= 1.0:
+        raise _SolverFailure("TS: stuck point out of reach")
+    gamma = math.acos(cos_g)
+    th2 = gamma - phi2
+    th1 = math.atan2(py, px) - 0.5 * gamma - phi1
+    q1, q2, _, _ = _kinematics(th1, th2, phi1, phi2)
+    rho = math.sqrt(rho2)
+    psi = math.atan2(py, px)
+    al = prev.alpha
+    # -k2 th2 = l [fN cos(q2-a) - fT sin(q2-a)];  -k1 th1 = rho [fN cos(psi-a) - fT sin(psi-a)]
+    m = np.array(
+        [
+            [L * math.cos(q2 - al), -L * math.sin(q2 - al)],
+            [rho * math.cos(psi - al), -rho * math.sin(psi - al)],
+        ]
+    )
+    rhs = np.array([-K2 * th2, -k1 * th1])
+    try:
+        fn, ft = (float(v) for v in np.linalg.solve(m, rhs))
+    except np.linalg.LinAlgError as exc:
+        raise _SolverFailure("TS: singular force balance") from exc
+    return _Sol("TS", th1, th2, fn, ft=ft, alpha=al, p_stuck=prev.p_stuck, y_stuck=prev.y_stuck)
+
+
+def _tk_residual(x, c, r, phi1, phi2, k1, mu, sigma):
+    th1, th2, al, fn = x
+    q1, q2, _, tip = _kinematics(th1, th2, phi1, phi2)
+    rho = math.hypot(*tip)
+    psi = math.atan2(tip[1], tip[0])
+    return [
+        tip[0] - (c[0] + r * math.sin(al)),
+        tip[1] - (c[1] - r * math.cos(al)),
+        K2 * th2 + L * fn * (math.cos(q2 - al) - sigma * mu * math.sin(q2 - al)),
+        k1 * th1 + rho * fn * (math.cos(psi - al) - sigma * mu * math.sin(psi - al)),
+    ]
+
+
+def _try_tk(x0, c, r, phi1, phi2, k1, mu, sigma) -> _Sol | None:
+    """Sliding-tip solve from ``x0``; None if it does not converge."""
+    x = _solve(lambda v: _tk_residual(v, c, r, phi1, phi2, k1, mu, sigma), x0)
+    if x is None:
+        return None
+    th1, th2, al, fn = (float(v) for v in x)
+    return _Sol("TK", th1, th2, fn, ft=sigma * mu * fn, alpha=al, sigma=sigma)
+
+
+def _tk_valid(sol: _Sol | None, phi1: float, phi2: float) -> bool:
+    """Validity of a (snapped) sliding tip: f_N > 0, q1 >= 0, 0 <= q2 - alpha < 90 deg."""
+    if sol is None:
+        return False
+    q1, q2, _, _ = _kinematics(sol.th1, sol.th2, phi1, phi2)
+    d = q2 - sol.alpha
+    return sol.fn > 0.0 and q1 >= 0.0 and math.sin(d) >= 0.0 and math.cos(d) > 0.0
+
+
+def _solve_tk(prev: _Sol, c, r, phi1, phi2, k1, mu) -> _Sol:
+    """Sliding tip: Newton continuation from the previous step."""
+    sol = _try_tk([prev.th1, prev.th2, prev.alpha, prev.fn], c, r, phi1, phi2, k1, mu, prev.sigma)
+    if sol is None:
+        raise _SolverFailure("TK solve did not converge")
+    return sol
+
+
+def _j2_residual(x, c, r, phi1, k1, mu):
+    th1, al, fn = x
+    q1 = phi1 + th1
+    j2 = (L * math.cos(q1), L * math.sin(q1))
+    nf = (math.sin(al), -math.cos(al))
+    t = (math.cos(al), math.sin(al))
+    return [
+        j2[0] - (c[0] + r * math.sin(al)),
+        j2[1] - (c[1] - r * math.cos(al)),
+        k1 * th1 - fn * (_cross(j2, nf) - mu * _cross(j2, t)),
+    ]
+
+
+def _solve_j2(prev: _Sol, c, r, phi1, k1, mu) -> _Sol:
+    """Joint-2 vertex contact (th2 = 0): Newton from the previous step."""
+    x = _solve(lambda v: _j2_residual(v, c, r, phi1, k1, mu), [prev.th1, prev.alpha, prev.fn])
+    if x is None:
+        raise _SolverFailure("J2 solve did not converge")
+    th1, al, fn = (float(v) for v in x)
+    return _Sol("J2", th1, 0.0, fn, alpha=al)
+
+
+# ---------------------------------------------------------------------------------------------
+# The grasp simulation
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Grasp:
+    """Mutable bookkeeping of one simulated grasp."""
+
+    phi1: float
+    phi2: float
+    k1: float
+    mu: float
+    r: float
+    x_c: float
+    dy: float
+    max_travel: float
+    y: float = 0.0  # travel since the first contact
+    yc: float = 0.0  # current centre height
+    sol: _Sol | None = None
+    outcome: str | None = None
+    first_contact: str = "none"
+    f_max: float = 0.0
+    n_steps: int = 0
+    cases: list[str] = field(default_factory=list)
+
+    # -- helpers ---------------------------------------------------------------------------
+
+    @property
+    def c(self) -> tuple[float, float]:
+        return (self.x_c, self.yc)
+
+    def _enter(self, sol: _Sol) -> None:
+        self.sol = sol
+        if not self.cases or self.cases[-1] != sol.case:
+            self.cases.append(sol.case)
+
+    def _record(self, sol: _Sol) -> None:
+        self.f_max = max(self.f_max, sol.force(self.mu))
+
+    def _finish_two_point(self, name: str) -> None:
+        """Two-point contact: travel stops, enclosure test with the tip of link 2 (7.2)."""
+        q1, _, _, tip = _kinematics(self.sol.th1, self.sol.th2, self.phi1, self.phi2)
+        self.cases.append(name)
+        ok = _enclosure_ok(q1, _alpha_of(tip, self.c))
+        self.outcome = "enveloping" if ok else "not_enveloping"
+
+    # -- contact start (first contact and re-contact after separation) --------------------
+
+    def _start_contact(self, initial: bool) -> None:
+        """Place the rest finger at the next contact below the current height (4, 6.6)."""
+        y_max = math.inf if initial else self.yc
+        cand = _first_contact(self.phi1, self.phi2, self.r, self.x_c, y_max)
+        if cand is None:
+            self.outcome = "no_contact" if initial else "escaped"
+            return
+        if not initial:
+            self.y += self.yc - cand.y
+            if self.y > self.max_travel:
+                self.outcome = "max_travel"
+                return
+        self.yc = cand.y
+        q1, q2, j2, tip = _kinematics(0.0, 0.0, self.phi1, self.phi2)
+        c = self.c
+        f = cand.feature
+        names = {
+            "L1": "link1",
+            "L1_outer": "link1",
+            "O": "link1",
+            "L2": "link2",
+            "L2_outer": "link2",
+            "J2": "joint2",
+            "tip": "tip",
+        }
+        if initial:
+            self.first_contact = names[f]
+        if f in ("L1_outer", "L2_outer", "O"):
+            self.outcome = "outside"
+            return
+        if f == "tip" and _dot(_sub(c, j2), _normal(q2)) <= 0.0:
+            self.outcome = "outside"
+            return
+        if f == "J2" and (_dot(c, _normal(q1)) <= 0.0 or _dot(_sub(c, j2), _normal(q2)) <= 0.0):
+            self.outcome = "outside"
+            return
+        if f == "L1":
+            sol = _Sol("L1", 0.0, 0.0, 0.0, alpha=q1, s=_dot(c, _unit(q1)))
+        elif f == "L2":
+            sol = _Sol("L2", 0.0, 0.0, 0.0, alpha=q2, s=_dot(_sub(c, j2), _unit(q2)))
+        elif f == "J2":
+            sol = _Sol("J2", 0.0, 0.0, 0.0, alpha=_alpha_of(j2, c))
+        else:
+            sol = _Sol("TS", 0.0, 0.0, 0.0, alpha=_alpha_of(tip, c), p_stuck=tip, y_stuck=self.y)
+        self._enter(sol)
+        self._events(sol, contact_start=True)
+
+    def _separate(self) -> None:
+        """Separation (6.6): finger back to rest, search the next contact below."""
+        if _rest_overlaps(self.phi1, self.phi2, self.c, self.r):
+            self.outcome = "outside"
+            return
+        self.cases.append("free")
+        self.sol = None
+        self._start_contact(initial=False)
+
+    # -- events (section 6, in the stated order) ------------------------------------------
+
+    def _events(self, sol: _Sol, contact_start: bool = False) -> None:
+        getattr(self, "_events_" + sol.case)(sol, contact_start)
+
+    def _events_L1(self, sol: _Sol, contact_start: bool) -> None:  # noqa: N802
+        c = self.c
+        q1, q2, j2, _ = _kinematics(sol.th1, sol.th2, self.phi1, self.phi2)
+        if sol.th1 > 0.0:
+            self._separate()
+            return
+        self._record(sol)
+        if q1 < 0.0:
+            self.outcome = "deflection_limit"
+            return
+        a1 = sol.s
+        if a1 <= L:
+            d2, t2 = _segment_distance(c, j2, q2)
+            if t2 > 0.0 and d2 < self.r - PEN_TOL:
+                self._finish_two_point("L1+tip" if t2 >= L else "L1+L2")
+                return
+        if a1 > L:
+            self._enter(_Sol("L2", sol.th1, 0.0, max(sol.fn, 0.0), alpha=q2, s=0.0))
+            return
+        if a1 < 0.0:
+            self.outcome = "outside"
+            return
+        # An L1 state always begins here (it never survives its first step): test 7.1.
+        self.outcome = "enveloping" if _link1_test(q1, j2, c, self.r) else "link1_wrap_failed"
+
+    def _events_L2(self, sol: _Sol, contact_start: bool) -> None:  # noqa: N802
+        c = self.c
+        if sol.fn < 0.0:
+            self._separate()
+            return
+        self._record(sol)
+        q1, q2, j2, _ = _kinematics(sol.th1, sol.th2, self.phi1, self.phi2)
+        if q1 < 0.0:
+            self.outcome = "deflection_limit"
+            return
+        if sol.s < 0.0:
+            self._enter(_Sol("J2", sol.th1, 0.0, sol.fn, alpha=_alpha_of(j2, c)))
+            return
+        d1, t1 = _segment_distance(c, (0.0, 0.0), q1)
+        if 0.0 <= t1 <= L and d1 < self.r - PEN_TOL:
+            self._finish_two_point("L2+L1")
+            return
+        if sol.s > L:
+            self._enter(_Sol("TK", sol.th1, sol.th2, sol.fn, alpha=q2, sigma=1.0))
+
+    def _events_J2(self, sol: _Sol, contact_start: bool) -> None:  # noqa: N802
+        c = self.c
+        if sol.fn < 0.0:
+            self._separate()
+            return
+        self._record(sol)
+        q1, q2, j2, _ = _kinematics(sol.th1, 0.0, self.phi1, self.phi2)
+        if q1 < 0.0:
+            self.outcome = "deflection_limit"
+            return
+        d = _sub(c, j2)
+        if _dot(d, _unit(q1)) < 0.0:
+            if _dot(c, _normal(q1)) <= 0.0:
+                self.outcome = "outside"
+                return
+            self._enter(_Sol("L1", sol.th1, 0.0, sol.fn, alpha=q1, s=_dot(c, _unit(q1))))
+            return
+        if _dot(d, _unit(q2)) > 0.0:
+            if _dot(d, _normal(q2)) <= 0.0:
+                self.outcome = "outside"
+                return
+            self._enter(_Sol("L2", sol.th1, 0.0, sol.fn, alpha=q2, s=0.0))
+
+    def _stick_slip(self, sol: _Sol) -> _Sol | None:
+        """Stick/slip decision of 5.3.  Returns the accepted state, or None on separation."""
+        fn, ft, mu = sol.fn, sol.ft, self.mu
+        args = (self.c, self.r, self.phi1, self.phi2, self.k1, mu)
+        if fn < 0.0 and abs(ft) <= mu * abs(fn):
+            # Sticking would need a pulling normal force: look for a sliding state.
+            for sigma in (1.0, -1.0):
+                for x0 in (
+                    [0.0, 0.0, sol.alpha, 1e-3],
+                    [sol.th1, sol.th2, sol.alpha, max(abs(fn), 1e-3)],
+                ):
+                    cand = _try_tk(x0, *args, sigma)
+                    if _tk_valid(cand, self.phi1, self.phi2):
+                        return cand
+            return None
+        if abs(ft) > mu * fn:
+            # Breakaway: "snap" re-solve from the undeflected guess.
+            sigma = 1.0 if ft > 0.0 else -1.0
+            cand = _try_tk([0.0, 0.0, sol.alpha, 1e-3], *args, sigma)
+            if _tk_valid(cand, self.phi1, self.phi2):
+                return cand
+            return sol  # no valid snapped state: the stuck state is continued
+        return sol
+
+    def _events_TS(self, sol: _Sol, contact_start: bool) -> None:  # noqa: N802
+        c = self.c
+        if not contact_start:
+            new = self._stick_slip(sol)
+            if new is None:
+                self._separate()
+                return
+            if new is not sol:
+                self._enter(new)
+                sol = new
+        self._record(sol)
+        q1, q2, _, _ = _kinematics(sol.th1, sol.th2, self.phi1, self.phi2)
+        if q1 < 0.0:
+            self.outcome = "deflection_limit"
+            return
+        d1, _ = _segment_distance(c, (0.0, 0.0), q1)
+        if d1 < self.r - PEN_TOL:
+            self._finish_two_point("tip+L1")
+            return
+        if math.sin(q2 - sol.alpha) < 0.0:
+            self._enter(_Sol("L2", sol.th1, sol.th2, abs(sol.fn), alpha=q2, s=L))
+
+    def _events_TK(self, sol: _Sol, contact_start: bool) -> None:  # noqa: N802
+        c = self.c
+        if sol.fn < 0.0:
+            self._separate()
+            return
+        self._record(sol)
+        q1, q2, _, _ = _kinematics(sol.th1, sol.th2, self.phi1, self.phi2)
+        if q1 < 0.0:
+            self.outcome = "deflection_limit"
+            return
+        d1, _ = _segment_distance(c, (0.0, 0.0), q1)
+        if d1 < self.r - PEN_TOL:
+            self._finish_two_point("tip+L1")
+            return
+        if math.sin(q2 - sol.alpha) < 0.0:
+            self._enter(_Sol("L2", sol.th1, sol.th2, sol.fn, alpha=q2, s=L))
+            return
+        if math.cos(q2 - sol.alpha) < 0.0:
+            self.outcome = "slid_off"
+
+    # -- one travel step ------------------------------------------------------------------
+
+    def _solve_current(self) -> _Sol:
+        """Solve the current contact state at the current travel."""
+        prev = self.sol
+        c, r, p1, p2, k1, mu = self.c, self.r, self.phi1, self.phi2, self.k1, self.mu
+        if prev.case == "L1":
+            q1_prev = p1 + prev.th1
+            return _solve_l1(c[0], c[1], r, q1_prev, p1, k1)
+        if prev.case == "L2":
+            return _solve_l2(prev, c, r, p1, p2, k1, mu)
+        if prev.case == "TS":
+            return _solve_ts(prev, self.y, p1, p2, k1)
+        if prev.case == "TK":
+            return _solve_tk(prev, c, r, p1, p2, k1, mu)
+        return _solve_j2(prev, c, r, p1, k1, mu)
+
+    def run(self) -> None:
+        self._start_contact(initial=True)
+        while self.outcome is None:
+            if self.y + self.dy > self.max_travel:
+                self.outcome = "max_travel"
+                break
+            self.y += self.dy
+            self.yc -= self.dy
+            self.n_steps += 1
+            try:
+                sol = self._solve_current()
+            except _SolverFailure:
+                self.outcome = "solver_failure"
+                break
+            self.sol = sol
+            self._events(sol)
+
+
+def reference_simulate(
+    phi1: float,
+    phi2: float,
+    k_ratio: float,
+    mu: float,
+    r: float,
+    x_c: float,
+    dy: float = 0.002,
+    max_travel: float = 6.0,
+) -> dict:
+    """Simulate one grasp with fixed travel steps (default reading of MODEL.md).
+
+    Parameters
+    ----------
+    phi1, phi2 : float
+        Rest angles of joint 1 and joint 2 (degrees).
+    k_ratio : float
+        Stiffness ratio k1 / k2 (k2 = 1).
+    mu : float
+        Coulomb friction coefficient (static = kinetic).
+    r : float
+        Object radius (units of the link length l = 1).
+    x_c : float
+        Distance of the object centre from the grasper centreline (>= 0).
+    dy : float, optional
+        Travel increment.
+    max_travel : float, optional
+        Travel after first contact at which the grasp is declared a failure.
+
+    Returns
+    -------
+    dict
+        ``success`` (bool), ``outcome`` (str, one of :data:`OUTCOMES`), ``first_contact``
+        (str, one of :data:`FIRST_CONTACTS`), ``max_force`` (max f_R l / k_T over the whole
+        grasp, sticking included), ``y_end`` (travel at the end), ``theta1``, ``theta2``
+        (deflections at the end, degrees), ``n_steps`` (solved travel steps), ``cases``
+        (contact-state names visited, in order).
+    """
+    g = _Grasp(
+        math.radians(phi1),
+        math.radians(phi2),
+        float(k_ratio),
+        float(mu),
+        float(r),
+        float(x_c),
+        float(dy),
+        float(max_travel),
+    )
+    g.run()
+    k_t = g.k1 * K2 / (g.k1 + K2)
+    sol = g.sol
+    th1 = math.degrees(sol.th1) if sol is not None else 0.0
+    th2 = math.degrees(sol.th2) if sol is not None else 0.0
+    return {
+        "success": g.outcome == "enveloping",
+        "outcome": g.outcome,
+        "first_contact": g.first_contact,
+        "max_force": g.f_max * L / k_t,
+        "y_end": g.y,
+        "theta1": th1,
+        "theta2": th2,
+        "n_steps": g.n_steps,
+        "cases": list(g.cases),
+    }
+
+
+def reference_grasp_range(
+    phi1: float,
+    phi2: float,
+    k_ratio: float,
+    mu: float,
+    r: float,
+    dx: float = 0.01,
+    dy: float = 0.002,
+) -> dict:
+    """Grasp range and mean force of one configuration and radius (MODEL.md section 8).
+
+    Parameters
+    ----------
+    phi1, phi2 : float
+        Rest angles (degrees).
+    k_ratio, mu, r : float
+        Stiffness ratio k1/k2, friction coefficient, object radius (l = 1).
+    dx : float, optional
+        Spacing of the object positions x_c = 0, dx, 2 dx, ... up to x_box + r.
+    dy : float, optional
+        Travel increment of each simulated grasp.
+
+    Returns
+    -------
+    dict
+        ``x_c`` (array), ``success`` (bool array), ``max_force`` (array of f_R l / k_T),
+        ``outcome`` (list of str), ``x_c_max`` (largest successful x_c, 0 if none) and
+        ``mean_force`` (mean of max_force over the successful x_c <= x_c_max, nan if none).
+    """
+    p1, p2 = math.radians(phi1), math.radians(phi2)
+    x_box = L * math.cos(p1) + L * math.cos(p1 + p2)
+    n = int(math.floor((x_box + r) / dx + 1e-9))
+    xs = np.round(np.arange(n + 1) * dx, 12)
+    runs = [reference_simulate(phi1, phi2, k_ratio, mu, r, float(x), dy=dy) for x in xs]
+    success = np.array([run["success"] for run in runs], dtype=bool)
+    force = np.array([run["max_force"] for run in runs], dtype=float)
+    x_c_max = float(xs[success].max()) if success.any() else 0.0
+    sel = success & (xs <= x_c_max + 1e-12)
+    mean_force = float(force[sel].mean()) if sel.any() else float("nan")
+    return {
+        "x_c": xs,
+        "success": success,
+        "max_force": force,
+        "outcome": [run["outcome"] for run in runs],
+        "x_c_max": x_c_max,
+        "mean_force": mean_force,
+    }

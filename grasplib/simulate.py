@@ -1,0 +1,636 @@
+"""Quasi-static travel of the robot into the object: one grasp, or many grasps as arrays.
+
+The engine (:func:`simulate_batch`) advances every grasp of a batch together. Each grasp
+follows its equilibrium branch by continuation in the travel ``y`` (adaptive steps, Newton from
+the previous solution) and locates events -- a case change, two-point contact, the deflection
+limit, separation -- by bisection on ``y`` down to ``Options.event_tol``. One loop iteration
+performs one vectorised solve per contact case for the whole batch, whatever mode
+(stepping, bracketing an event, firing it) each grasp is in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import contact as C
+from ._checks import check_array_range, check_positive
+from .geometry import (
+    CONTACT_KINDS,
+    K_JOINT2,
+    K_LINK1,
+    K_LINK2,
+    K_NONE,
+    K_OUTSIDE,
+    K_TIP,
+    Finger,
+    first_contact,
+    forward_kinematics,
+)
+
+__all__ = [
+    "Options",
+    "OUTCOMES",
+    "SUCCESS_OUTCOMES",
+    "Grasp",
+    "History",
+    "BatchResult",
+    "simulate",
+    "simulate_batch",
+]
+
+#: Why a grasp ended (index = code in :class:`BatchResult`).
+OUTCOMES = (
+    "running",
+    "enveloping",         # two-point contact that encloses > 180 deg: success
+    "link1_wrap",         # link-1 contact, actuating joint 2 encloses the object: success
+    "not_enveloping",     # two-point contact that does not enclose the object
+    "link1_wrap_failed",  # link-1 contact, actuating joint 2 does not enclose it
+    "deflection_limit",   # link 1 pushed flat (phi1 + theta1 = 0)
+    "no_contact",         # the object misses the finger
+    "outside",            # the object meets the outer side of the finger
+    "slid_off",           # the object slid off the tip
+    "escaped",            # the contact separated and nothing else is met
+    "max_travel",         # no decision within Options.max_travel
+    "solver_failure",     # an equilibrium could not be found (never a silent number)
+)
+(O_RUNNING, O_ENVELOPING, O_LINK1_WRAP, O_NOT_ENVELOPING, O_WRAP_FAILED, O_LIMIT,
+ O_NO_CONTACT, O_OUTSIDE, O_SLID_OFF, O_ESCAPED, O_MAX_TRAVEL, O_SOLVER_FAILURE) = range(12)
+SUCCESS_OUTCOMES = ("enveloping", "link1_wrap")
+
+_CHOICES = {
+    "enclosure": ("tip", "contact", "none"),
+    "link1": ("actuate_once", "always", "contact_point", "repeat"),
+    "breakaway": ("snap", "continue"),
+    "eq5": ("derived", "printed"),
+    "link1_force": ("kinetic", "normal"),
+}
+
+
+@dataclass(frozen=True)
+class Options:
+    """Modelling choices the paper leaves open, and numerical settings.
+
+    The defaults are the reading documented in the book (chapter "What the paper leaves
+    open"); every alternative is a value of the same field.
+
+    Parameters
+    ----------
+    enclosure : {'tip', 'contact', 'none'}
+        Second point of the enclosure test at two-point contact: the tip of link 2, the actual
+        link-2 contact point, or no test (every two-point contact succeeds).
+    link1 : {'actuate_once', 'always', 'contact_point', 'repeat'}
+        Rule for contact on link 1: actuate joint 2 once when link-1 contact begins and test
+        the tip of link 2; count every link-1 contact a success; test the contact point of
+        link 2 instead of its tip; or repeat the tip test while the robot keeps moving.
+    breakaway : {'snap', 'continue'}
+        When a stuck tip breaks away: re-solve the sliding contact from the undeflected finger
+        (the stored energy is released), or continue the sliding branch from the stuck state.
+    eq5 : {'derived', 'printed'}
+        Joint-2 torque of the sliding tip as derived here (``q2 - alpha``) or as printed in the
+        paper's eq. 5 (``q2 + alpha``).
+    link1_force : {'kinetic', 'normal'}
+        Resultant force reported for a link-1 contact: ``f_N sqrt(1 + mu^2)`` or ``f_N``.
+    max_travel : float
+        Travel (in link lengths) after which an undecided grasp is a failure.
+    max_step : float
+        Largest continuation step in ``y`` (link lengths).
+    event_tol : float
+        Events are located in ``y`` to this tolerance (link lengths).
+    """
+
+    enclosure: str = "tip"
+    link1: str = "actuate_once"
+    breakaway: str = "snap"
+    eq5: str = "derived"
+    link1_force: str = "kinetic"
+    max_travel: float = 6.0
+    max_step: float = 0.02
+    event_tol: float = 1e-8
+
+    def __post_init__(self) -> None:
+        for name, allowed in _CHOICES.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        check_positive("max_travel", self.max_travel)
+        check_positive("max_step", self.max_step)
+        check_positive("event_tol", self.event_tol)
+
+
+@dataclass
+class BatchResult:
+    """Outcome of many grasps (arrays, one entry per grasp).
+
+    ``max_force`` is the largest resultant contact force over each grasp, normalised as
+    ``f_R l / k_T``; ``y_end`` is the travel (in link lengths) when the grasp was decided;
+    ``theta1, theta2`` (degrees) the deflections then.
+    """
+
+    outcome: np.ndarray
+    first_contact: np.ndarray
+    max_force: np.ndarray
+    y_end: np.ndarray
+    theta1: np.ndarray
+    theta2: np.ndarray
+    n_steps: np.ndarray
+    history: list | None = None
+
+    @property
+    def success(self) -> np.ndarray:
+        """True where the grasp succeeded."""
+        return (self.outcome == O_ENVELOPING) | (self.outcome == O_LINK1_WRAP)
+
+    def outcome_names(self) -> np.ndarray:
+        """Outcome codes as names (see :data:`OUTCOMES`)."""
+        return np.array(OUTCOMES, dtype=object)[self.outcome]
+
+
+@dataclass
+class History:
+    """Equilibrium states along one grasp, one entry per recorded travel step.
+
+    Lengths in link lengths ``l``, angles in degrees, forces normalised as ``f l / k_T``.
+    ``contact`` is the contact point ``(x, y)``; ``center_y`` the object-centre height;
+    ``event`` names what happened at that step (``'none'`` for an ordinary step).
+    """
+
+    y: np.ndarray
+    theta1: np.ndarray
+    theta2: np.ndarray
+    case: np.ndarray
+    contact: np.ndarray
+    alpha: np.ndarray
+    center_y: np.ndarray
+    f_N: np.ndarray
+    f_T: np.ndarray
+    f_R: np.ndarray
+    event: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.y.size)
+
+
+@dataclass
+class Grasp:
+    """Result of :func:`simulate` for one object position."""
+
+    finger: Finger
+    r: float
+    x_c: float
+    outcome: str
+    first_contact: str
+    max_force: float
+    y_end: float
+    theta1: float
+    theta2: float
+    history: History
+    options: Options = field(default_factory=Options)
+
+    @property
+    def success(self) -> bool:
+        """True for an enveloping grasp (two-point contact or link-1 actuation)."""
+        return self.outcome in SUCCESS_OUTCOMES
+
+    @property
+    def max_force_newtons(self) -> float | None:
+        """Peak resultant contact force in newtons (needs ``Finger.k1`` and length in m)."""
+        kt = self.finger.k_total
+        return None if kt is None else self.max_force * kt / self.finger.length
+
+
+# -- the engine -----------------------------------------------------------------------------
+
+_AUX = ("u", "sigma", "psx", "psy", "ys", "alpha_s")
+_MODE_STEP, _MODE_BRACKET, _MODE_FIRE = 0, 1, 2
+
+
+class _Engine:
+    """Vectorised quasi-static travel of a batch of grasps (internal)."""
+
+    h0 = 1e-3
+    h_min = 1e-11
+    max_iter = 200_000
+    max_events = 200
+
+    def __init__(self, p: C.Params, opts: Options, record: bool):
+        self.p, self.opts, self.record = p, opts, record
+        n = p.xc.size
+        self.n = n
+        self.case = np.zeros(n, dtype=np.int8)
+        self.mode = np.zeros(n, dtype=np.int8)
+        self.y = np.zeros(n)
+        self.yb = np.zeros(n)
+        self.h = np.full(n, self.h0)
+        self.aux = {k: np.zeros(n) for k in _AUX}
+        self.fmax = np.zeros(n)
+        self.q1 = p.phi1.copy()
+        self.q2 = p.phi1 + p.phi2
+        self.outcome = np.zeros(n, dtype=np.int8)
+        self.first = np.zeros(n, dtype=np.int8)
+        self.steps = np.zeros(n, dtype=np.int64)
+        self.events = np.zeros(n, dtype=np.int64)
+        self.rows: list = []
+
+    # -- bookkeeping -----------------------------------------------------------------------
+    def _aux(self, idx):
+        return {k: v[idx] for k, v in self.aux.items()}
+
+    def _finish(self, idx, code):
+        self.outcome[idx] = code
+
+    def _log(self, idx, y, case, ev, event_codes):
+        """Record states (only when a history was asked for)."""
+        if not self.record or idx.size == 0:
+            return
+        self.rows.append((idx.copy(), y.copy(), ev.q1.copy(), ev.q2.copy(), np.asarray(case),
+                          ev.px.copy(), ev.py.copy(), ev.alpha.copy(), ev.fN.copy(),
+                          ev.fT.copy(), ev.fR.copy(), np.asarray(event_codes)))
+
+    def _accept(self, idx, y, ev, mask):
+        sel = idx[mask]
+        self.y[sel] = y[mask]
+        self.aux["u"][sel] = ev.u[mask]
+        self.q1[sel], self.q2[sel] = ev.q1[mask], ev.q2[mask]
+        self.fmax[sel] = np.maximum(self.fmax[sel], ev.fR[mask])
+        self.steps[sel] += 1
+        if self.record:
+            self._log(sel, y[mask], self.case[sel], _take_eval(ev, mask), 0)
+        over = sel[self.y[sel] > self.opts.max_travel]
+        self._finish(over, O_MAX_TRAVEL)
+
+    # -- starting a contact ------------------------------------------------------------------
+    def start_contact(self, idx, kind, y_at, after_separation=False):
+        """Begin the contact found by :func:`first_contact` at travel ``y_at``."""
+        p = self.p
+        self.y[idx] = y_at
+        self.mode[idx] = _MODE_STEP
+        self.h[idx] = self.h0
+        none = idx[kind == K_NONE]
+        self._finish(none, O_ESCAPED if after_separation else O_NO_CONTACT)
+        self._finish(idx[kind == K_OUTSIDE], O_OUTSIDE)
+        tip = idx[kind == K_TIP]
+        if tip.size:
+            q1, q2 = p.phi1[tip], p.phi1[tip] + p.phi2[tip]
+            _, _, tx, ty = forward_kinematics(q1, q2, p.l[tip])
+            cy = p.y0[tip] - self.y[tip]
+            self.case[tip] = C.TS
+            self.aux["psx"][tip], self.aux["psy"][tip] = tx, ty
+            self.aux["ys"][tip] = self.y[tip]
+            self.aux["alpha_s"][tip] = C._contact_angle(tx, ty, p.xc[tip], cy)
+        link2 = idx[kind == K_LINK2]
+        self.case[link2] = C.L2
+        self.aux["u"][link2] = p.phi1[link2]
+        j2 = idx[kind == K_JOINT2]
+        if j2.size:
+            self._enter_joint2(j2, p.phi1[j2])
+        link1 = idx[kind == K_LINK1]
+        if link1.size:
+            self._enter_link1(link1)
+
+    def _enter_joint2(self, idx, q1_now):
+        cy = self.p.y0[idx] - self.y[idx]
+        theta_c = np.arctan2(cy, self.p.xc[idx])
+        self.case[idx] = C.J2
+        self.aux["u"][idx] = np.where(q1_now >= theta_c, 1.0, -1.0)
+
+    def _enter_link1(self, idx):
+        """Link-1 contact begins: apply the joint-2 actuation rule."""
+        p, opts = self.p.take(idx), self.opts
+        y = self.y[idx]
+        ev = C.evaluate(C.L1, p, y, self._aux(idx), opts)
+        self.fmax[idx] = np.maximum(self.fmax[idx], np.where(ev.ok, ev.fR, 0.0))
+        self._log(idx, y, C.L1, ev, C.E_TO_L1)
+        cy = p.y0 - y
+        if opts.link1 == "always":
+            passed = np.ones(idx.size, dtype=bool)
+        else:
+            point = "contact" if opts.link1 == "contact_point" else "tip"
+            passed = C.wrap_test(ev.q1, p.xc, cy, p.r, p.l, point)
+        self._finish(idx[passed], O_LINK1_WRAP)
+        rest = idx[~passed]
+        if opts.link1 == "repeat":
+            self.case[rest] = C.L1
+        else:
+            self._finish(rest, O_WRAP_FAILED)
+
+    # -- events ----------------------------------------------------------------------------
+    def fire(self, idx, y, ev):
+        """Apply the events ``ev.event`` found at travel ``y`` (state ``ev``)."""
+        p = self.p
+        self.y[idx] = y
+        self.q1[idx], self.q2[idx] = ev.q1, ev.q2
+        self.fmax[idx] = np.maximum(self.fmax[idx], np.where(ev.ok, ev.fR, 0.0))
+        self.events[idx] += 1
+        self.mode[idx] = _MODE_STEP
+        self.h[idx] = self.h0
+        self._log(idx, y, self.case[idx], ev, ev.event)
+        code = ev.event
+        case = self.case[idx]
+        cy = p.y0[idx] - y
+
+        self._finish(idx[code == C.E_LIMIT], O_LIMIT)
+        self._finish(idx[code == C.E_SLID_OFF], O_SLID_OFF)
+        self._finish(idx[code == C.E_WRAP_OK], O_LINK1_WRAP)
+
+        m = code == C.E_TWO_POINT
+        if m.any():
+            _, _, tx, ty = forward_kinematics(ev.q1[m], ev.q2[m], p.l[idx[m]])
+            if self.opts.enclosure == "contact":
+                on2 = case[m] == C.L2
+                tx, ty = np.where(on2, ev.px[m], tx), np.where(on2, ev.py[m], ty)
+            if self.opts.enclosure == "none":
+                ok = np.ones(tx.size, dtype=bool)
+            else:
+                ok = C.encloses(ev.q1[m], tx, ty, p.xc[idx[m]], cy[m])
+            self._finish(idx[m][ok], O_ENVELOPING)
+            self._finish(idx[m][~ok], O_NOT_ENVELOPING)
+
+        m = code == C.E_SLIP
+        if m.any():
+            sel = idx[m]
+            sigma = np.where(ev.fT[m] >= 0.0, 1.0, -1.0)
+            alpha = ev.alpha[m]
+            if self.opts.breakaway == "snap":
+                a_new, ok = C.solve_tip_slide_from_rest(
+                    p.take(sel), y[m], alpha, sigma, self.opts.eq5)
+                alpha = np.where(ok, a_new, alpha)
+            self._to_tip_slide(sel, alpha, sigma)
+
+        m = code == C.E_PULL
+        if m.any():
+            self._pull(idx[m], y[m], ev.alpha[m])
+
+        m = code == C.E_TO_L2
+        if m.any():
+            sel, q1 = idx[m], ev.q1[m]
+            j2 = case[m] == C.J2
+            if j2.any():
+                cyj = cy[m][j2]
+                dx = p.xc[sel[j2]] - p.l[sel[j2]] * np.cos(q1[j2])
+                dy = cyj - p.l[sel[j2]] * np.sin(q1[j2])
+                q2 = ev.q2[m][j2]
+                outer = -dx * np.sin(q2) + dy * np.cos(q2) <= 0.0
+                self._finish(sel[j2][outer], O_OUTSIDE)
+            live = sel[self.outcome[sel] == O_RUNNING]
+            self.case[live] = C.L2
+            self.aux["u"][live] = self.q1[live]
+
+        m = code == C.E_TO_TK
+        if m.any():
+            self._to_tip_slide(idx[m], ev.q2[m], np.ones(m.sum()))
+
+        m = code == C.E_TO_L1
+        if m.any():
+            sel = idx[m]
+            outer = -p.xc[sel] * np.sin(ev.q1[m]) + cy[m] * np.cos(ev.q1[m]) <= 0.0
+            self._finish(sel[outer], O_OUTSIDE)
+            if (~outer).any():
+                self._enter_link1(sel[~outer])
+
+        m = code == C.E_SEPARATE
+        if m.any():
+            self._separate(idx[m], y[m])
+
+        chatter = idx[(self.events[idx] > self.max_events) & (self.outcome[idx] == O_RUNNING)]
+        self._finish(chatter, O_SOLVER_FAILURE)
+
+    def _to_tip_slide(self, idx, alpha, sigma):
+        self.case[idx] = C.TK
+        self.aux["u"][idx] = alpha
+        self.aux["sigma"][idx] = sigma
+
+    def _pull(self, idx, y, alpha_s):
+        """A stuck tip would need a pulling force: find a sliding contact, else separate."""
+        p = self.p.take(idx)
+        found = np.zeros(idx.size, dtype=bool)
+        alpha = np.array(alpha_s)
+        sig = np.ones(idx.size)
+        for sigma in (1.0, -1.0):
+            s = np.full(idx.size, sigma)
+            a_rest, ok_rest = C.solve_tip_slide_from_rest(p, y, alpha_s, s, self.opts.eq5)
+            aux = {"u": alpha_s, "sigma": s}
+            ev = C.evaluate(C.TK, p, y, aux, self.opts)
+            ok_cur = ev.ok & C._tip_slide_valid(p, y, ev.u, s, ev.q1, ev.q2, ev.fN)
+            for ok, a in ((ok_rest, a_rest), (ok_cur, ev.u)):
+                take = ok & ~found
+                alpha[take], sig[take] = a[take], sigma
+                found |= take
+        self._to_tip_slide(idx[found], alpha[found], sig[found])
+        if (~found).any():
+            self._separate(idx[~found], y[~found])
+
+    def _separate(self, idx, y):
+        """The contact force vanished: the finger springs back to rest; look for a new contact."""
+        p = self.p.take(idx)
+        cy = p.y0 - y
+        q1, q2 = p.phi1, p.phi1 + p.phi2
+        j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
+        overlap = (_seg_dist(p.xc, cy, 0 * j2x, 0 * j2y, j2x, j2y) < p.r - 1e-9 * p.l) | (
+            _seg_dist(p.xc, cy, j2x, j2y, j2x + p.l * np.cos(q2), j2y + p.l * np.sin(q2))
+            < p.r - 1e-9 * p.l
+        )
+        self._finish(idx[overlap], O_OUTSIDE)
+        rest = idx[~overlap]
+        if rest.size:
+            pr = self.p.take(rest)
+            ynew, kind = first_contact(pr.phi1, pr.phi2, pr.r, pr.xc, pr.l,
+                                       below=pr.y0 - y[~overlap])
+            y_at = np.where(np.isfinite(ynew), pr.y0 - ynew, y[~overlap])
+            self.q1[rest], self.q2[rest] = pr.phi1, pr.phi1 + pr.phi2
+            self.start_contact(rest, kind, y_at, after_separation=True)
+
+    def branch_end(self, idx):
+        """Continuation could not proceed: a link-2 contact reaching joint 2 becomes an elbow
+        contact; anything else is reported as a solver failure."""
+        p = self.p.take(idx)
+        case = self.case[idx]
+        is_l2 = case == C.L2
+        near_j2 = np.zeros(idx.size, dtype=bool)
+        if is_l2.any():
+            s = C._link2_state(p.take(is_l2), self.y[idx[is_l2]], self.aux["u"][idx[is_l2]])[3]
+            near_j2[is_l2] = ~(s > 1e-4 * p.l[is_l2])
+        self._enter_joint2(idx[near_j2], self.aux["u"][idx[near_j2]])
+        self.mode[idx[near_j2]] = _MODE_STEP
+        self.h[idx[near_j2]] = self.h0
+        self._finish(idx[~near_j2], O_SOLVER_FAILURE)
+
+    # -- the loop --------------------------------------------------------------------------
+    def run(self):
+        p = self.p
+        y0, kind = first_contact(p.phi1, p.phi2, p.r, p.xc, p.l)
+        p.y0 = np.where(np.isfinite(y0), y0, 0.0)
+        self.first[:] = kind
+        self.start_contact(np.arange(self.n), kind, np.zeros(self.n))
+        tol = self.opts.event_tol * p.l
+        hmax = self.opts.max_step * p.l
+        for _ in range(self.max_iter):
+            act = np.nonzero(self.outcome == O_RUNNING)[0]
+            if act.size == 0:
+                break
+            for case in np.unique(self.case[act]):
+                idx = act[self.case[act] == case]
+                idx = idx[self.outcome[idx] == O_RUNNING]
+                if idx.size:
+                    self._iterate(int(case), idx, tol[idx], hmax[idx])
+        else:
+            self._finish(np.nonzero(self.outcome == O_RUNNING)[0], O_SOLVER_FAILURE)
+
+    def _iterate(self, case, idx, tol, hmax):
+        mode = self.mode[idx]
+        y = self.y[idx]
+        ytry = np.where(mode == _MODE_STEP, y + self.h[idx],
+                        np.where(mode == _MODE_BRACKET, 0.5 * (y + self.yb[idx]), self.yb[idx]))
+        ev = C.evaluate(case, self.p.take(idx), ytry, self._aux(idx), self.opts)
+        trig = ev.event != C.E_NONE
+        good = ev.ok & ~trig
+        step, bracket, firing = mode == _MODE_STEP, mode == _MODE_BRACKET, mode == _MODE_FIRE
+
+        self._accept(idx, ytry, ev, good)
+        self.h[idx[step & good]] = np.minimum(2.0 * self.h[idx[step & good]], hmax[step & good])
+        self.mode[idx[firing & good]] = _MODE_STEP
+
+        failed = step & ~ev.ok
+        self.h[idx[failed]] *= 0.25
+        dead = failed & (self.h[idx] < self.h_min)
+
+        start = step & ev.ok & trig
+        self.mode[idx[start]] = _MODE_BRACKET
+        self.yb[idx[start]] = ytry[start]
+        self.yb[idx[bracket & ~good]] = ytry[bracket & ~good]
+        closed = (start | bracket) & (self.yb[idx] - self.y[idx] <= tol)
+        self.mode[idx[closed]] = _MODE_FIRE
+
+        fire = firing & ev.ok & trig
+        if fire.any():
+            self.fire(idx[fire], ytry[fire], _take_eval(ev, fire))
+        dead |= firing & ~ev.ok
+        if dead.any():
+            self.branch_end(idx[dead])
+        stuck = idx[self.steps[idx] + self.events[idx] > self.max_iter // 4]
+        self._finish(stuck[self.outcome[stuck] == O_RUNNING], O_SOLVER_FAILURE)
+
+    def result(self) -> BatchResult:
+        p = self.p
+        kt = p.k1 * p.k2 / (p.k1 + p.k2)
+        hist = _histories(self.rows, self.n, p) if self.record else None
+        return BatchResult(
+            outcome=self.outcome.copy(),
+            first_contact=self.first.copy(),
+            max_force=self.fmax * p.l / kt,
+            y_end=self.y / p.l,
+            theta1=np.degrees(self.q1 - p.phi1),
+            theta2=np.degrees(C._wrap(self.q2 - self.q1) - p.phi2),
+            n_steps=self.steps.copy(),
+            history=hist,
+        )
+
+
+def _seg_dist(px, py, ax, ay, bx, by):
+    """Distance from points P to segments AB."""
+    dx, dy = bx - ax, by - ay
+    t = np.clip(((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy), 0.0, 1.0)
+    return np.hypot(px - ax - t * dx, py - ay - t * dy)
+
+
+def _take_eval(ev: C.Eval, mask) -> C.Eval:
+    return C.Eval(*(getattr(ev, f)[mask] for f in C.Eval.__dataclass_fields__))
+
+
+def _histories(rows, n, p) -> list:
+    """Split the recorded rows into one :class:`History` per grasp."""
+    if not rows:
+        cols = [np.zeros(0)] * 12
+    else:
+        cols = [np.concatenate([np.broadcast_to(r[k], r[0].shape) for r in rows])
+                for k in range(12)]
+    gi, y, q1, q2, case, px, py, alpha, fN, fT, fR, evc = cols
+    kt = p.k1 * p.k2 / (p.k1 + p.k2)
+    out = []
+    case_names = np.array(C.CASES, dtype=object)
+    event_names = np.array(C.EVENTS, dtype=object)
+    for g in range(n):
+        sel = np.nonzero(gi == g)[0]
+        order = sel[np.argsort(y[sel], kind="stable")]
+        scale = p.l[g] / kt[g]
+        out.append(History(
+            y=y[order] / p.l[g],
+            theta1=np.degrees(q1[order] - p.phi1[g]),
+            theta2=np.degrees(C._wrap(q2[order] - q1[order]) - p.phi2[g]),
+            case=case_names[case[order].astype(int)],
+            contact=np.stack([px[order], py[order]], axis=1) / p.l[g],
+            alpha=np.degrees(alpha[order]),
+            center_y=(p.y0[g] - y[order]) / p.l[g],
+            f_N=fN[order] * scale,
+            f_T=fT[order] * scale,
+            f_R=fR[order] * scale,
+            event=event_names[evc[order].astype(int)],
+        ))
+    return out
+
+
+def simulate_batch(phi1, phi2, k_ratio, mu, r, x_c, *, length=1.0, k1=None,
+                   options: Options | None = None, record: bool = False) -> BatchResult:
+    """Simulate many grasps at once (the vectorised core behind every study).
+
+    All arguments broadcast to one shape and are flattened. Angles in degrees; ``r`` and
+    ``x_c`` in the unit of ``length``; ``k1`` the absolute base stiffness (any unit; default
+    ``k_ratio`` with ``k2 = 1``). Returns a :class:`BatchResult` in flattened order.
+    """
+    opts = options or Options()
+    arrs = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in
+                                 (phi1, phi2, k_ratio, mu, r, x_c, length)))
+    phi1, phi2, k_ratio, mu, r, x_c, length = (a.ravel().copy() for a in arrs)
+    check_array_range("phi1 (degrees)", phi1, 0.0, 90.0)
+    check_array_range("phi2 (degrees)", phi2, 0.0, 90.0)
+    check_array_range("mu", mu, 0.0, np.inf)
+    check_array_range("x_c", x_c, 0.0, np.inf)
+    for name, a in (("k_ratio (k1/k2)", k_ratio), ("r (object radius)", r), ("length", length)):
+        if not np.all(np.isfinite(a)) or np.any(a <= 0):
+            raise ValueError(f"{name} must be finite and in (0, inf), got {a!r}")
+    k1a = k_ratio if k1 is None else np.broadcast_to(np.asarray(k1, dtype=float), phi1.shape)
+    k2a = k1a / k_ratio
+    p = C.Params(np.radians(phi1), np.radians(phi2), k1a.astype(float), k2a.astype(float),
+                 mu, r, x_c, length, np.zeros_like(phi1))
+    eng = _Engine(p, opts, record)
+    eng.run()
+    return eng.result()
+
+
+def simulate(finger: Finger, r: float, x_c: float, options: Options | None = None) -> Grasp:
+    """Simulate one grasp: the robot advances until the grasp succeeds or fails.
+
+    Parameters
+    ----------
+    finger : Finger
+        The finger design (its ``length`` sets the unit of ``r`` and ``x_c``).
+    r : float
+        Object radius (> 0).
+    x_c : float
+        Lateral offset of the object centre from the grasper centreline (>= 0, towards the
+        simulated finger).
+    options : Options, optional
+        Modelling choices and tolerances.
+
+    Returns
+    -------
+    Grasp
+        Outcome, first contact, peak force (``f_R l / k_T``) and the full history.
+    """
+    opts = options or Options()
+    r = check_positive("r (object radius)", r)
+    x_c = check_positive("x_c", x_c, allow_zero=True)
+    k1 = None if finger.k1 is None else finger.k1
+    res = simulate_batch(finger.phi1, finger.phi2, finger.k_ratio, finger.mu, r, x_c,
+                         length=finger.length, k1=k1, options=opts, record=True)
+    return Grasp(
+        finger=finger, r=r, x_c=x_c,
+        outcome=OUTCOMES[res.outcome[0]],
+        first_contact=CONTACT_KINDS[res.first_contact[0]],
+        max_force=float(res.max_force[0]),
+        y_end=float(res.y_end[0]),
+        theta1=float(res.theta1[0]),
+        theta2=float(res.theta2[0]),
+        history=res.history[0],
+        options=opts,
+    )
