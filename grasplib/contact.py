@@ -35,6 +35,7 @@ __all__ = [
     "wrap_test",
     "solve_tip_slide_from_rest",
     "link1_penetrates",
+    "link1_gap",
     "torque_residuals",
 ]
 
@@ -109,6 +110,14 @@ def link1_penetrates(q1, cx, cy, r, l):
     d = -cx * np.sin(q1) + cy * np.cos(q1)
     t = cx * np.cos(q1) + cy * np.sin(q1)
     return (np.abs(d) < r - TWO_POINT_TOL * l) & (t >= 0.0) & (t <= l)
+
+
+def link1_gap(q1, cx, cy, r, l):
+    """Clearance between the circle and the interior of link 1 (``inf`` where the foot of the
+    centre lies outside the link)."""
+    d = -cx * np.sin(q1) + cy * np.cos(q1)
+    t = cx * np.cos(q1) + cy * np.sin(q1)
+    return np.where((t >= 0.0) & (t <= l), np.abs(d) - r, np.inf)
 
 
 def _link2_penetrates(q1, q2, cx, cy, r, l):

@@ -441,19 +441,27 @@ class _Engine:
             self.start_contact(rest, kind, y_at, after_separation=True)
 
     def branch_end(self, idx):
-        """Continuation could not proceed: a link-2 contact reaching joint 2 becomes an elbow
-        contact; anything else is reported as a solver failure."""
-        p = self.p.take(idx)
-        case = self.case[idx]
-        is_l2 = case == C.L2
-        near_j2 = np.zeros(idx.size, dtype=bool)
-        if is_l2.any():
-            s = C._link2_state(p.take(is_l2), self.y[idx[is_l2]], self.aux["u"][idx[is_l2]])[3]
-            near_j2[is_l2] = ~(s > 1e-4 * p.l[is_l2])
-        self._enter_joint2(idx[near_j2], self.aux["u"][idx[near_j2]])
-        self.mode[idx[near_j2]] = _MODE_STEP
-        self.h[idx[near_j2]] = self.h0
-        self._finish(idx[~near_j2], O_SOLVER_FAILURE)
+        """Continuation could not proceed past ``y``. A branch that ends with the object
+        touching link 1 is a two-point contact; a link-2 contact that reaches joint 2 becomes
+        an elbow contact; anything else is reported as a solver failure."""
+        for case in np.unique(self.case[idx]):
+            sel = idx[self.case[idx] == case]
+            p = self.p.take(sel)
+            y = self.y[sel]
+            ev = C.evaluate(int(case), p, y, self._aux(sel), self.opts)
+            gap = C.link1_gap(ev.q1, p.xc, p.y0 - y, p.r, p.l)
+            touching = ev.ok & (gap < 1e-4 * p.l) & (case != C.L1)
+            if touching.any():
+                ev.event[:] = C.E_TWO_POINT
+                self.fire(sel[touching], y[touching], _take_eval(ev, touching))
+            near_j2 = np.zeros(sel.size, dtype=bool)
+            if case == C.L2:
+                s = C._link2_state(p, y, self.aux["u"][sel])[3]
+                near_j2 = ~touching & ~(s > 1e-4 * p.l)
+                self._enter_joint2(sel[near_j2], self.aux["u"][sel[near_j2]])
+                self.mode[sel[near_j2]] = _MODE_STEP
+                self.h[sel[near_j2]] = self.h0
+            self._finish(sel[~touching & ~near_j2], O_SOLVER_FAILURE)
 
     # -- the loop --------------------------------------------------------------------------
     def run(self):
