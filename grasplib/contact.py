@@ -4,15 +4,12 @@ Every function here is vectorised over a batch of grasps (1-D arrays, one entry 
 works in radians with the conventions of :mod:`grasplib.geometry`. Each contact case reduces to
 a closed form or to one scalar equation per grasp, solved by a vectorised Newton iteration:
 
-========== ================================================= ==============================
-case       unknown                                           solution
-========== ================================================= ==============================
-tip_stick  none (tip fixed to a material point of the object) closed form (tip IK + 2x2 solve)
-tip_slide  contact angle ``alpha`` on the object             Newton in ``alpha``
-link2      link-1 angle ``q1`` (link 2 tangent to the circle) Newton in ``q1``
-joint2     none (elbow on the circle, ``theta2 = 0``)         closed form
-link1      none (link 1 tangent, ``theta2 = 0``)              closed form
-========== ================================================= ==============================
+* ``tip_stick``: no unknown, the tip is fixed to a material point of the object; closed form
+  (tip inverse kinematics, then a 2x2 solve for the forces).
+* ``tip_slide``: the contact angle ``alpha`` on the object; Newton in ``alpha``.
+* ``link2``: the link-1 angle ``q1`` (link 2 tangent to the circle); Newton in ``q1``.
+* ``joint2``: no unknown, the elbow lies on the circle and ``theta2 = 0``; closed form.
+* ``link1``: no unknown, link 1 tangent to the circle and ``theta2 = 0``; closed form.
 
 The object pushes the finger along its outward normal ``n_f = (sin alpha, -cos alpha)``; the
 friction force on the finger is ``-f_T t`` with ``t = (cos alpha, sin alpha)``. Spring torques

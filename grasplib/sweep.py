@@ -82,7 +82,7 @@ def grasp_range(finger: Finger, r: float, dx: float = 0.01, normalise: str = "l"
     if normalise not in ("l", "x_box"):
         raise ValueError(f"normalise must be 'l' or 'x_box', got {normalise!r}")
     unit = finger.length if normalise == "l" else finger.x_box
-    n = int(np.floor((finger.x_box + r) / unit / dx + 1e-9)) + 1
+    n = max(int(np.floor((finger.x_box + r) / unit / dx + 1e-9)) + 1, 1)
     xn = np.round(np.arange(n) * dx, 10)
     res = simulate_batch(finger.phi1, finger.phi2, finger.k_ratio, finger.mu, r, xn * unit,
                          length=finger.length, k1=finger.k1, options=options)

@@ -1,0 +1,91 @@
+# Jupyter Book 1.x configuration (https://jupyterbook.org/en/stable/customize/config.html).
+# Build: `make book` (clean build, vendors MathJax, fails on any warning or cell error).
+title: "Compliant grasping, reproduced"
+author: grasp-book contributors
+copyright: "2026"
+logo: ""
+
+# Sources that are not book pages. `_vendor` holds the generated MathJax copy.
+exclude_patterns:
+  - .venv
+  - _build
+  - _vendor
+  - .pytest_cache
+  - .ruff_cache
+  - data
+  - benchmarks
+  - tests
+  - tools
+  - README.md
+  - node_modules
+  - "**.ipynb_checkpoints"
+only_build_toc_files: false
+
+execute:
+  # Always re-run: the jupyter-cache key ignores changes inside grasplib, so cached outputs
+  # would go stale silently.
+  execute_notebooks: force
+  timeout: 600  # seconds, per cell
+  allow_errors: false
+  stderr_output: show
+
+parse:
+  myst_enable_extensions:
+    - amsmath
+    - colon_fence
+    - dollarmath
+    - substitution
+
+bibtex_bibfiles:
+  - references.bib
+
+html:
+  use_repository_button: false
+  use_issues_button: false
+  use_edit_page_button: false
+  use_multitoc_numbering: true
+  home_page_in_navbar: true
+  extra_footer: ""
+  analytics:
+    google_analytics_id: ""
+  comments:
+    hypothesis: false
+    utterances: false
+
+# No launch buttons: the built book must not point readers (or the page) at remote services.
+launch_buttons:
+  notebook_interface: jupyterlab
+  binderhub_url: ""
+  jupyterhub_url: ""
+  thebe: false
+  colab_url: ""
+  deepnote_url: ""
+
+repository:
+  url: https://github.com/grasp-book/grasp-book  # placeholder
+  path_to_book: ""
+  branch: main
+
+sphinx:
+  extra_extensions:
+    - sphinx.ext.autodoc
+    - sphinx.ext.napoleon
+  config:
+    # A raising notebook cell fails the build (together with `-W --keep-going`).
+    nb_execution_raise_on_error: true
+    # MathJax 3 from a local copy (tools/vendor_mathjax.py) instead of the CDN. The path is
+    # relative to _static/ in the output; `_vendor/_static/mathjax` is copied there verbatim.
+    mathjax_path: mathjax/tex-mml-chtml.js
+    html_extra_path:
+      - _vendor
+    # myst-nb would otherwise add require.js and the ipywidgets html-manager from CDNs to any
+    # page whose notebook carries widget state. Widgets need a kernel anyway.
+    nb_ipywidgets_js: {}
+    # Citations read "Dollar and Howe [2005]" / "[Dollar and Howe, 2005]". Jupyter Book ignores
+    # a top-level bibtex_reference_style, so it is set here.
+    bibtex_reference_style: author_year
+    # API page: numpy-style docstrings only.
+    napoleon_google_docstring: false
+    napoleon_numpy_docstring: true
+    autodoc_member_order: bysource
+    autodoc_typehints: description
