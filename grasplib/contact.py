@@ -33,6 +33,8 @@ __all__ = [
     "solve_tip_slide_from_rest",
     "link1_penetrates",
     "link1_gap",
+    "elbow_branch",
+    "link2_at_angle",
     "torque_residuals",
 ]
 
@@ -168,31 +170,47 @@ def wrap_test(q1, cx, cy, r, l, point="tip"):
 
 # -- residuals and Newton -------------------------------------------------------------------
 
-def _newton(res, u0, tol=1e-13, maxit=30, du_max=0.25):
-    """Vectorised scalar Newton iteration with a forward-difference slope.
+def _newton(res, u0, tol=1e-13, maxit=30, du_max=0.25, backtracks=6):
+    """Vectorised scalar Newton iteration with a forward-difference slope and backtracking.
 
-    ``res(u, idx)`` returns the residuals of the sub-batch ``idx``. Returns ``(u, ok)``.
+    ``res(u, idx)`` returns the residuals of the sub-batch ``idx`` (NaN where ``u`` is outside
+    the domain of the case's geometry). A step whose residual is not finite, or larger than
+    the current one, is halved up to ``backtracks`` times. Returns ``(u, ok)``.
     """
     u = np.array(u0, dtype=float)
     ok = np.zeros(u.shape, dtype=bool)
     live = np.arange(u.size)
+    f = res(u, live)
     eps = 1e-7
     for _ in range(maxit):
+        conv = np.abs(f) < tol
+        ok[live[conv]] = True
+        keep = ~conv & np.isfinite(f)
+        live, f = live[keep], f[keep]
         if live.size == 0:
             break
         ul = u[live]
-        f0 = res(ul, live)
-        conv = np.abs(f0) < tol
-        ok[live[conv]] = True
-        keep = ~conv & np.isfinite(f0)
-        live, ul, f0 = live[keep], ul[keep], f0[keep]
-        if live.size == 0:
-            break
-        df = (res(ul + eps, live) - f0) / eps
-        step = np.clip(-f0 / df, -du_max, du_max)
-        good = np.isfinite(step)
-        live, ul, step = live[good], ul[good], step[good]
+        df = res(ul + eps, live) - f
+        back = ~np.isfinite(df)  # the forward point left the case's domain
+        if back.any():
+            df[back] = f[back] - res(ul[back] - eps, live[back])
+        step = np.clip(-f * eps / df, -du_max, du_max)
+        # at round-off level: a steep residual cannot get below tol, but the step vanishes
+        flat = (np.abs(step) <= 1e-14 * np.maximum(1.0, np.abs(ul))) & (np.abs(f) < 1e-10)
+        ok[live[flat]] = True
+        keep = np.isfinite(step) & ~flat
+        live, f, ul, step = live[keep], f[keep], ul[keep], step[keep]
+        fn = res(ul + step, live)
+        for _ in range(backtracks):
+            bad = ~(np.abs(fn) <= np.abs(f))
+            if not bad.any():
+                break
+            step[bad] *= 0.5
+            fn[bad] = res(ul[bad] + step[bad], live[bad])
         u[live] = ul + step
+        f = fn
+    if live.size:
+        ok[live[np.abs(f) < tol]] = True
     return u, ok
 
 
@@ -215,8 +233,46 @@ def _tip_slide_state(p, y, alpha, sigma, eq5="derived"):
     return px, py, q1, q2, th1, th2, rho, a1, a2, res
 
 
-def _link2_state(p, y, q1):
-    """Link 2 tangent to the circle for a given link-1 angle ``q1``."""
+def elbow_branch(q1, xc, cy):
+    """Branch sign (+1 or -1) of :func:`_elbow_angle` that contains the link-1 angle ``q1``."""
+    return np.where(q1 >= np.arctan2(cy, xc), 1.0, -1.0)
+
+
+def _elbow_angle(p, cy, dist, branch):
+    """Link-1 angle that puts joint 2 at distance ``dist`` from the object centre."""
+    rc = np.hypot(p.xc, cy)
+    m = (rc * rc + p.l * p.l - dist * dist) / (2.0 * p.l * rc)
+    with np.errstate(invalid="ignore"):
+        return np.arctan2(cy, p.xc) + branch * np.arccos(m)
+
+
+def _link2_state(p, y, s, branch):
+    """Link 2 tangent to the circle with the contact at distance ``s`` from joint 2.
+
+    The centre is then at ``J2 + s u2 + r n2``, so joint 2 lies at distance
+    ``sqrt(s^2 + r^2)`` from it: a closed form for ``q1`` (branch ``branch``) and ``q2``.
+    The residual is the joint-1 torque balance times ``s / sqrt(s^2 + 1e-6)``, which stays
+    smooth where the contact approaches joint 2.
+    """
+    cy = p.y0 - y
+    q1 = _elbow_angle(p, cy, np.hypot(s, p.r), branch)
+    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
+    q2 = np.arctan2(cy - j2y, p.xc - j2x) - np.arctan2(p.r, s)
+    gamma = _wrap(q2 - q1)
+    th1, th2 = q1 - p.phi1, gamma - p.phi2
+    lever = p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma)
+    res = (s * p.k1 * th1 - p.k2 * th2 * lever) / (p.k2 * np.sqrt(s * s + 1e-6))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        fN = -p.k2 * th2 / s
+    return j2x, j2y, q1, q2, fN, res
+
+
+def link2_at_angle(p, y, q1):
+    """Link 2 tangent to the circle for a given link-1 angle ``q1`` (used to follow a snap).
+
+    Returns ``(s, q2, res)``: contact position on link 2 (NaN where joint 2 is inside the
+    circle), link-2 angle and the joint-1 torque residual (``k2`` units).
+    """
     cy = p.y0 - y
     j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
     dx, dy = p.xc - j2x, cy - j2y
@@ -228,7 +284,7 @@ def _link2_state(p, y, q1):
     th1, th2 = q1 - p.phi1, gamma - p.phi2
     fN = -p.k2 * th2 / s
     res = (p.k1 * th1 + fN * (p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma))) / p.k2
-    return j2x, j2y, q2, s, fN, res
+    return s, q2, res
 
 
 # -- the cases ------------------------------------------------------------------------------
@@ -298,29 +354,30 @@ def _eval_tip_slide(p, y, aux, opts):
 
 
 def _eval_link2(p, y, aux, opts):
-    def res(u, idx):
-        return _link2_state(p.take(idx), y[idx], u)[-1]
+    branch = aux["sigma"]
 
-    q1, ok = _newton(res, aux["u"])
-    j2x, j2y, q2, s, fN, _ = _link2_state(p, y, q1)
-    ok &= np.isfinite(fN) & np.isfinite(q2)
+    def res(u, idx):
+        return _link2_state(p.take(idx), y[idx], u, branch[idx])[-1]
+
+    s, ok = _newton(res, aux["u"])
+    j2x, j2y, q1, q2, fN, _ = _link2_state(p, y, s, branch)
+    ok &= np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
     cy = p.y0 - y
     ev = np.zeros(y.shape, dtype=np.int8)
     ev[s > p.l] = E_TO_TK
     ev[link1_penetrates(q1, p.xc, cy, p.r, p.l)] = E_TWO_POINT
+    ev[s < 0.0] = E_TO_J2
     ev[q1 < 0.0] = E_LIMIT
     ev[fN < 0.0] = E_SEPARATE
     px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
-    return Eval(ok, q1, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev)
+    return Eval(ok, s, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev)
 
 
 def _eval_joint2(p, y, aux, opts):
     cy = p.y0 - y
-    rc = np.hypot(p.xc, cy)
-    m = (rc * rc + p.l * p.l - p.r * p.r) / (2.0 * p.l * rc)
-    ok = np.abs(m) <= 1.0
-    q1 = np.arctan2(cy, p.xc) + aux["u"] * np.arccos(np.clip(m, -1.0, 1.0))
+    q1 = _elbow_angle(p, cy, p.r, aux["sigma"])
+    ok = np.isfinite(q1)
     q2 = q1 + p.phi2
     th1 = q1 - p.phi1
     j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
@@ -368,8 +425,10 @@ _EVALUATORS = (_eval_tip_stick, _eval_tip_slide, _eval_link2, _eval_joint2, _eva
 def evaluate(case: int, p: Params, y: np.ndarray, aux: dict, opts) -> Eval:
     """Solve the equilibrium of contact case ``case`` at travel ``y`` for a sub-batch.
 
-    ``aux`` holds the per-grasp case data (``u`` = Newton guess or branch, ``sigma`` = slip
-    direction, ``psx, psy, ys, alpha_s`` = where the tip stuck). ``opts`` is a
+    ``aux`` holds the per-grasp case data: ``u`` the unknown's guess (``alpha`` for the
+    sliding tip, the contact position ``s`` on link 2), ``sigma`` the slip direction of the
+    sliding tip or the elbow branch of link-2 and joint-2 contacts, ``psx, psy, ys,
+    alpha_s`` where and when the tip stuck. ``opts`` is a
     :class:`grasplib.simulate.Options`.
     """
     return _EVALUATORS[case](p, y, aux, opts)

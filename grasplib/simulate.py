@@ -209,9 +209,8 @@ class _Engine:
     """Vectorised quasi-static travel of a batch of grasps (internal)."""
 
     h0 = 1e-3
-    h_min = 1e-11
     max_iter = 200_000
-    max_events = 200
+    max_events = 60
 
     def __init__(self, p: C.Params, opts: Options, record: bool):
         self.p, self.opts, self.record = p, opts, record
@@ -279,8 +278,12 @@ class _Engine:
             self.aux["ys"][tip] = self.y[tip]
             self.aux["alpha_s"][tip] = C._contact_angle(tx, ty, p.xc[tip], cy)
         link2 = idx[kind == K_LINK2]
-        self.case[link2] = C.L2
-        self.aux["u"][link2] = p.phi1[link2]
+        if link2.size:
+            q1, q2 = p.phi1[link2], p.phi1[link2] + p.phi2[link2]
+            cy = p.y0[link2] - self.y[link2]
+            s_rest = ((p.xc[link2] - p.l[link2] * np.cos(q1)) * np.cos(q2)
+                      + (cy - p.l[link2] * np.sin(q1)) * np.sin(q2))
+            self._enter_link2(link2, q1, s_rest)
         j2 = idx[kind == K_JOINT2]
         if j2.size:
             self._enter_joint2(j2, p.phi1[j2])
@@ -290,9 +293,14 @@ class _Engine:
 
     def _enter_joint2(self, idx, q1_now):
         cy = self.p.y0[idx] - self.y[idx]
-        theta_c = np.arctan2(cy, self.p.xc[idx])
         self.case[idx] = C.J2
-        self.aux["u"][idx] = np.where(q1_now >= theta_c, 1.0, -1.0)
+        self.aux["sigma"][idx] = C.elbow_branch(q1_now, self.p.xc[idx], cy)
+
+    def _enter_link2(self, idx, q1_now, s):
+        cy = self.p.y0[idx] - self.y[idx]
+        self.case[idx] = C.L2
+        self.aux["u"][idx] = s
+        self.aux["sigma"][idx] = C.elbow_branch(q1_now, self.p.xc[idx], cy)
 
     def _enter_link1(self, idx):
         """Link-1 contact begins: apply the joint-2 actuation rule."""
@@ -372,9 +380,14 @@ class _Engine:
                 q2 = ev.q2[m][j2]
                 outer = -dx * np.sin(q2) + dy * np.cos(q2) <= 0.0
                 self._finish(sel[j2][outer], O_OUTSIDE)
-            live = sel[self.outcome[sel] == O_RUNNING]
-            self.case[live] = C.L2
-            self.aux["u"][live] = self.q1[live]
+            live = self.outcome[sel] == O_RUNNING
+            from_tip = np.isin(case[m], (C.TS, C.TK))
+            s0 = np.where(from_tip, p.l[sel], 0.0)
+            self._enter_link2(sel[live], q1[live], s0[live])
+
+        m = code == C.E_TO_J2
+        if m.any():
+            self._enter_joint2(idx[m], ev.q1[m])
 
         m = code == C.E_TO_TK
         if m.any():
@@ -441,9 +454,12 @@ class _Engine:
             self.start_contact(rest, kind, y_at, after_separation=True)
 
     def branch_end(self, idx):
-        """Continuation could not proceed past ``y``. A branch that ends with the object
-        touching link 1 is a two-point contact; a link-2 contact that reaches joint 2 becomes
-        an elbow contact; anything else is reported as a solver failure."""
+        """Continuation cannot proceed past ``y``: the equilibrium branch ends (a fold).
+
+        A branch that ends with the object touching link 1 is a two-point contact; a
+        link-2 contact snaps along its tangency constraint (:meth:`_snap_link2`); a finger
+        already flat is at the deflection limit; anything else is a solver failure.
+        """
         for case in np.unique(self.case[idx]):
             sel = idx[self.case[idx] == case]
             p = self.p.take(sel)
@@ -454,14 +470,68 @@ class _Engine:
             if touching.any():
                 ev.event[:] = C.E_TWO_POINT
                 self.fire(sel[touching], y[touching], _take_eval(ev, touching))
-            near_j2 = np.zeros(sel.size, dtype=bool)
-            if case == C.L2:
-                s = C._link2_state(p, y, self.aux["u"][sel])[3]
-                near_j2 = ~touching & ~(s > 1e-4 * p.l)
-                self._enter_joint2(sel[near_j2], self.aux["u"][sel[near_j2]])
-                self.mode[sel[near_j2]] = _MODE_STEP
-                self.h[sel[near_j2]] = self.h0
-            self._finish(sel[~touching & ~near_j2], O_SOLVER_FAILURE)
+            rest = ~touching
+            flat = rest & (self.q1[sel] <= 1e-12)
+            self._finish(sel[flat], O_LIMIT)
+            rest &= ~flat
+            if case == C.L2 and rest.any():
+                self._snap_link2(sel[rest], ev.q1[rest])
+            else:
+                self._finish(sel[rest], O_SOLVER_FAILURE)
+
+    def _snap_link2(self, idx, q0, span=0.6, n=600):
+        """Follow the unbalanced link-1 torque past a fold of the link-2 branch.
+
+        With the object fixed and link 2 kept tangent to it, link 1 turns in the direction of
+        its net torque until the first of: a new equilibrium (continue there), link 1 touching
+        the object (two-point contact), the contact reaching joint 2 or the tip, or the
+        deflection limit. Nothing of these within ``span`` radians is a solver failure.
+        """
+        p = self.p.take(idx)
+        y = self.y[idx] + 10 * self.opts.event_tol * p.l
+        r0 = C.link2_at_angle(p, y, q0)[2]
+        m = idx.size
+        q = q0[:, None] - np.sign(r0)[:, None] * np.linspace(0.0, span, n + 1)[None, 1:]
+        pg = p.take(np.repeat(np.arange(m), n))
+        s, q2, res = (a.reshape(m, n) for a in C.link2_at_angle(pg, np.repeat(y, n), q.ravel()))
+        cy = (p.y0 - y)[:, None]
+        gap = C.link1_gap(q, p.xc[:, None], cy, p.r[:, None], p.l[:, None])
+        kinds = np.stack([
+            np.sign(res) == -np.sign(r0)[:, None],   # a new equilibrium
+            gap <= 0.0,                               # link 1 meets the object
+            ~(s > 0.0),                               # the contact reaches joint 2
+            s >= p.l[:, None],                        # the contact reaches the tip
+            q < 0.0,                                  # the deflection limit
+        ])
+        hit = kinds.any(axis=0)
+        rows = np.arange(m)
+        first = hit.argmax(axis=1)
+        kind = np.where(hit.any(axis=1), kinds[:, rows, first].argmax(axis=0), -1)
+        qf, sf, q2f = q[rows, first], s[rows, first], q2[rows, first]
+        self.y[idx] = y
+        self.mode[idx] = _MODE_STEP
+        self.h[idx] = self.h0
+        self.events[idx] += 1
+        self.q1[idx], self.q2[idx] = qf, q2f
+        self._finish(idx[kind < 0], O_SOLVER_FAILURE)
+        self._finish(idx[kind == 4], O_LIMIT)
+        eq = kind == 0
+        self._enter_link2(idx[eq], qf[eq], sf[eq])
+        two = kind == 1
+        if two.any():
+            _, _, tx, ty = forward_kinematics(qf[two], q2f[two], p.l[two])
+            if self.opts.enclosure == "contact":
+                j2x, j2y = p.l[two] * np.cos(qf[two]), p.l[two] * np.sin(qf[two])
+                tx, ty = j2x + sf[two] * np.cos(q2f[two]), j2y + sf[two] * np.sin(q2f[two])
+            ok = C.encloses(qf[two], tx, ty, p.xc[two], cy[two, 0])
+            if self.opts.enclosure == "none":
+                ok[:] = True
+            self._finish(idx[two][ok], O_ENVELOPING)
+            self._finish(idx[two][~ok], O_NOT_ENVELOPING)
+        j2 = kind == 2
+        self._enter_joint2(idx[j2], qf[j2])
+        tk = kind == 3
+        self._to_tip_slide(idx[tk], q2f[tk], np.ones(tk.sum()))
 
     # -- the loop --------------------------------------------------------------------------
     def run(self):
@@ -498,11 +568,8 @@ class _Engine:
         self.h[idx[step & good]] = np.minimum(2.0 * self.h[idx[step & good]], hmax[step & good])
         self.mode[idx[firing & good]] = _MODE_STEP
 
-        failed = step & ~ev.ok
-        self.h[idx[failed]] *= 0.25
-        dead = failed & (self.h[idx] < self.h_min)
-
-        start = step & ev.ok & trig
+        # an event, or no equilibrium found (a fold, or a step too long for Newton): bisect
+        start = step & (trig | ~ev.ok)
         self.mode[idx[start]] = _MODE_BRACKET
         self.yb[idx[start]] = ytry[start]
         self.yb[idx[bracket & ~good]] = ytry[bracket & ~good]
@@ -512,7 +579,7 @@ class _Engine:
         fire = firing & ev.ok & trig
         if fire.any():
             self.fire(idx[fire], ytry[fire], _take_eval(ev, fire))
-        dead |= firing & ~ev.ok
+        dead = firing & ~ev.ok
         if dead.any():
             self.branch_end(idx[dead])
         stuck = idx[self.steps[idx] + self.events[idx] > self.max_iter // 4]
