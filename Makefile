@@ -19,7 +19,7 @@ book: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest
+	GRASPBOOK_TEST=1 $(BIN)/python -m pytest --nbmake --nbmake-timeout=900 tests book
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -3,6 +3,16 @@
 # `jupyter-book clean .` (or `make book`, which removes _build) so every sidebar is refreshed.
 format: jb-book
 root: book/intro
-chapters:
-  - file: book/api
-  - file: book/bibliography
+parts:
+  - caption: The mechanics
+    chapters:
+      - file: book/notation
+      - file: book/01_kinematics
+      - file: book/02_tip_contact
+      - file: book/03_link2_contact
+      - file: book/04_link1_contact
+      - file: book/05_simulation
+  - caption: Reference
+    chapters:
+      - file: book/api
+      - file: book/bibliography

@@ -251,8 +251,7 @@ def _link2_state(p, y, s, branch):
 
     The centre is then at ``J2 + s u2 + r n2``, so joint 2 lies at distance
     ``sqrt(s^2 + r^2)`` from it: a closed form for ``q1`` (branch ``branch``) and ``q2``.
-    The residual is the joint-1 torque balance times ``s / sqrt(s^2 + 1e-6)``, which stays
-    smooth where the contact approaches joint 2.
+    The residual is the joint-1 torque balance written without dividing by ``s``.
     """
     cy = p.y0 - y
     q1 = _elbow_angle(p, cy, np.hypot(s, p.r), branch)
@@ -261,7 +260,7 @@ def _link2_state(p, y, s, branch):
     gamma = _wrap(q2 - q1)
     th1, th2 = q1 - p.phi1, gamma - p.phi2
     lever = p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma)
-    res = (s * p.k1 * th1 - p.k2 * th2 * lever) / (p.k2 * np.sqrt(s * s + 1e-6))
+    res = (s * p.k1 * th1 - p.k2 * th2 * lever) / (p.k2 * np.sqrt(s * s + 1e-18))
     with np.errstate(divide="ignore", invalid="ignore"):
         fN = -p.k2 * th2 / s
     return j2x, j2y, q1, q2, fN, res

@@ -141,8 +141,9 @@ class Finger:
         phi2 = float(phi2_for_aspect(phi1, aspect))
         if phi2 < -1e-9 or phi2 > 90.0 + 1e-9:
             raise ValueError(
-                f"aspect (y_box/x_box) = {aspect} with phi1 = {phi1} deg needs phi2 = {phi2:.2f} deg, "
-                "outside [0, 90]; valid aspects are tan(phi1) .. tan(phi1 + 45 deg)"
+                f"aspect (y_box/x_box) = {aspect} with phi1 = {phi1} deg needs "
+                f"phi2 = {phi2:.2f} deg, outside [0, 90]; valid aspects are "
+                "tan(phi1) .. tan(phi1 + 45 deg)"
             )
         phi2 = min(max(phi2, 0.0), 90.0)
         unit_width = math.cos(math.radians(phi1)) + math.cos(math.radians(phi1 + phi2))

@@ -665,8 +665,10 @@ def simulate_batch(phi1, phi2, k_ratio, mu, r, x_c, *, length=1.0, k1=None,
             raise ValueError(f"{name} must be finite and in (0, inf), got {a!r}")
     k1a = k_ratio if k1 is None else np.broadcast_to(np.asarray(k1, dtype=float), phi1.shape)
     k2a = k1a / k_ratio
+    # the engine works in units of the link length: results are normalised by it anyway
+    ones = np.ones_like(phi1)
     p = C.Params(np.radians(phi1), np.radians(phi2), k1a.astype(float), k2a.astype(float),
-                 mu, r, x_c, length, np.zeros_like(phi1))
+                 mu, r / length, x_c / length, ones, np.zeros_like(phi1))
     eng = _Engine(p, opts, record)
     eng.run()
     return eng.result()

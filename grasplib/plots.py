@@ -1,0 +1,897 @@
+"""Drawing of fingers, objects, contact forces and whole grasps (matplotlib).
+
+Everything here is presentation: it reads :class:`grasplib.Finger`, :class:`grasplib.Grasp` and
+:class:`grasplib.History` and never changes them. The physics modules never import this one.
+
+Lengths are drawn in units of the link length ``l`` (the unit of :class:`grasplib.History`), so
+a finger built with :meth:`grasplib.Finger.from_width` is drawn with links of length 1.
+
+Two kinds of output work in a static HTML page (no kernel, no network):
+
+* :func:`animation_html` -- a grasp as a ``FuncAnimation(...).to_jshtml()`` frame slider, with
+  the remote FontAwesome stylesheet that matplotlib adds removed (the book theme already ships
+  the icons);
+* :func:`explorer_html` -- a precomputed grid of pictures over ``(phi1, phi2)`` with two range
+  inputs, e.g. :func:`grasp_explorer_html`.
+"""
+
+from __future__ import annotations
+
+import base64
+import html as _html
+import io
+import itertools
+import json
+import math
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import FuncAnimation
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.patches import Arc, Circle, Rectangle
+
+from .geometry import Finger
+from .simulate import Grasp, History
+
+__all__ = [
+    "COLORS",
+    "CASE_LABELS",
+    "CASE_COLORS",
+    "OUTCOME_LABELS",
+    "OUTCOME_COLORS",
+    "State",
+    "state_at",
+    "wrap_pose",
+    "draw_finger",
+    "draw_object",
+    "draw_forces",
+    "draw_enclosure",
+    "draw_scene",
+    "draw_state",
+    "scene_limits",
+    "frame_indices",
+    "plot_traces",
+    "plot_finger_diagram",
+    "plot_parameterisations",
+    "plot_gallery",
+    "plot_grasp_range",
+    "grasp_frames",
+    "animate_grasp",
+    "animation_html",
+    "strip_remote_links",
+    "quantize_png",
+    "figure_png",
+    "explorer_html",
+    "grasp_explorer_html",
+    "kinematics_explorer_html",
+]
+
+#: Colours used in every figure of the book.
+COLORS = {
+    "link": "#1f3b73",
+    "rest": "#9aa5b8",
+    "mirror": "#c9ced8",
+    "object": "#e8a33d",
+    "object_edge": "#9a5b00",
+    "normal": "#c0392b",
+    "friction": "#16a085",
+    "resultant": "#6c3483",
+    "robot": "#7f8c8d",
+    "box": "#5d6d7e",
+    "wrap": "#2e86c1",
+}
+
+#: Readable names of the contact cases (keys as in :data:`grasplib.contact.CASES`).
+CASE_LABELS = {
+    "tip_stick": "tip contact, sticking",
+    "tip_slide": "tip contact, sliding",
+    "link2": "contact along link 2",
+    "joint2": "contact at joint 2",
+    "link1": "contact on link 1",
+}
+
+CASE_COLORS = {
+    "tip_stick": "#f5b7b1",
+    "tip_slide": "#f9e79f",
+    "link2": "#aed6f1",
+    "joint2": "#d7bde2",
+    "link1": "#a9dfbf",
+}
+
+#: Readable names of the outcomes (keys as in :data:`grasplib.OUTCOMES`).
+OUTCOME_LABELS = {
+    "running": "running",
+    "enveloping": "two-point contact, encloses (success)",
+    "link1_wrap": "link-1 contact, wrap encloses (success)",
+    "not_enveloping": "two-point contact, does not enclose",
+    "link1_wrap_failed": "link-1 contact, wrap does not enclose",
+    "deflection_limit": "deflection limit (link 1 flat)",
+    "no_contact": "misses the finger",
+    "outside": "meets the outside of the finger",
+    "slid_off": "slid off the tip",
+    "escaped": "contact lost, escaped",
+    "max_travel": "undecided within the travel limit",
+    "solver_failure": "solver failure",
+}
+
+OUTCOME_COLORS = {
+    "running": "#ffffff",
+    "enveloping": "#1e8449",
+    "link1_wrap": "#58d68d",
+    "not_enveloping": "#e67e22",
+    "link1_wrap_failed": "#f0b27a",
+    "deflection_limit": "#922b21",
+    "no_contact": "#d5d8dc",
+    "outside": "#85929e",
+    "slid_off": "#f1c40f",
+    "escaped": "#af7ac5",
+    "max_travel": "#34495e",
+    "solver_failure": "#000000",
+}
+
+
+# --------------------------------------------------------------------------- states
+
+
+@dataclass(frozen=True)
+class State:
+    """One drawable equilibrium, in units of ``l`` and radians.
+
+    ``q1, q2`` are the absolute link angles, ``(cx, cy)`` the object centre, ``(px, py)`` the
+    contact point, ``alpha`` its angle on the circle; forces are normalised ``f l / k_T``.
+    """
+
+    q1: float
+    q2: float
+    cx: float
+    cy: float
+    r: float
+    px: float
+    py: float
+    alpha: float
+    f_N: float
+    f_T: float
+    f_R: float
+    case: str
+    event: str
+    y: float
+
+
+def state_at(grasp: Grasp, i: int) -> State:
+    """The recorded state ``i`` of ``grasp`` (negative indices count from the end)."""
+    h: History = grasp.history
+    f, length = grasp.finger, grasp.finger.length
+    q1 = math.radians(f.phi1 + h.theta1[i])
+    q2 = q1 + math.radians(f.phi2 + h.theta2[i])
+    return State(
+        q1=q1, q2=q2, cx=grasp.x_c / length, cy=float(h.center_y[i]), r=grasp.r / length,
+        px=float(h.contact[i, 0]), py=float(h.contact[i, 1]), alpha=math.radians(h.alpha[i]),
+        f_N=float(h.f_N[i]), f_T=float(h.f_T[i]), f_R=float(h.f_R[i]), case=str(h.case[i]),
+        event=str(h.event[i]), y=float(h.y[i]),
+    )
+
+
+def wrap_pose(q1: float, cx: float, cy: float, r: float) -> tuple[float, bool, bool]:
+    """Where link 2 stops when joint 2 is actuated with link 1 held (unit links).
+
+    Link 2 turns counter-clockwise about joint 2 until it touches the circle: on the far
+    tangent line from joint 2 if that tangent is no longer than the link, else with its tip.
+    Returns ``(q2, reaches, tangent)``: the absolute angle of link 2, whether link 2 reaches
+    the object at all, and whether it stops on the tangent. Mirrors
+    :func:`grasplib.contact.wrap_test`, which only returns the verdict.
+    """
+    jx, jy = math.cos(q1), math.sin(q1)
+    dx, dy = cx - jx, cy - jy
+    dist = math.hypot(dx, dy)
+    beta = math.atan2(dy, dx)
+    reaches = dist - r <= 1.0
+    tan_len = math.sqrt(max(dist * dist - r * r, 0.0))
+    tangent = tan_len <= 1.0
+    if tangent:
+        q2 = beta - math.asin(min(r / dist, 1.0))
+    else:
+        c = (1.0 + dist * dist - r * r) / (2.0 * dist)
+        q2 = beta - math.acos(max(-1.0, min(1.0, c)))
+    return q2, reaches, tangent
+
+
+# --------------------------------------------------------------------------- primitives
+
+
+def _finger_xy(q1: float, q2: float) -> np.ndarray:
+    j = np.array([math.cos(q1), math.sin(q1)])
+    t = j + np.array([math.cos(q2), math.sin(q2)])
+    return np.array([[0.0, 0.0], j, t])
+
+
+def draw_finger(ax: Axes, q1: float, q2: float, *, color: str | None = None, lw: float = 4.0,
+                alpha: float = 1.0, ls: str = "-", joints: bool = True, zorder: int = 3,
+                label: str | None = None) -> np.ndarray:
+    """Draw one finger with absolute link angles ``q1, q2`` (radians, unit links).
+
+    Returns the three points (base, joint 2, tip) as a ``(3, 2)`` array.
+    """
+    pts = _finger_xy(q1, q2)
+    color = color or COLORS["link"]
+    ax.plot(pts[:, 0], pts[:, 1], ls, color=color, lw=lw, alpha=alpha, zorder=zorder,
+            solid_capstyle="round", label=label)
+    if joints:
+        ax.plot(pts[:2, 0], pts[:2, 1], "o", ms=lw + 3, mfc="white", mec=color, mew=1.5,
+                alpha=alpha, zorder=zorder + 1)
+    return pts
+
+
+def draw_object(ax: Axes, cx: float, cy: float, r: float, *, alpha: float = 0.85,
+                zorder: int = 2) -> None:
+    """Draw the circular object with its centre marked."""
+    ax.add_patch(Circle((cx, cy), r, fc=COLORS["object"], ec=COLORS["object_edge"], lw=1.2,
+                        alpha=alpha, zorder=zorder))
+    ax.plot([cx], [cy], "+", color=COLORS["object_edge"], ms=6, zorder=zorder + 1)
+
+
+def _arrow(ax: Axes, x: float, y: float, dx: float, dy: float, color: str, lw: float = 2.0):
+    if math.hypot(dx, dy) < 1e-6:
+        return
+    ax.annotate("", xy=(x + dx, y + dy), xytext=(x, y), zorder=6,
+                arrowprops={"arrowstyle": "-|>", "color": color, "lw": lw,
+                            "shrinkA": 0, "shrinkB": 0, "mutation_scale": 12})
+
+
+def draw_forces(ax: Axes, s: State, scale: float, *, components: bool = True) -> None:
+    """Arrows of the contact force on the finger at ``s``: normal, friction and resultant.
+
+    The object pushes along its outward normal ``n_f = (sin a, -cos a)`` with ``f_N``; the
+    friction force on the finger is ``-f_T t`` with ``t = (cos a, sin a)``. ``scale`` converts a
+    normalised force into a drawn length.
+    """
+    nx, ny = math.sin(s.alpha), -math.cos(s.alpha)
+    tx, ty = math.cos(s.alpha), math.sin(s.alpha)
+    fx, fy = s.f_N * nx - s.f_T * tx, s.f_N * ny - s.f_T * ty
+    if components:
+        _arrow(ax, s.px, s.py, scale * s.f_N * nx, scale * s.f_N * ny, COLORS["normal"], 1.5)
+        _arrow(ax, s.px, s.py, -scale * s.f_T * tx, -scale * s.f_T * ty, COLORS["friction"], 1.5)
+    _arrow(ax, s.px, s.py, scale * fx, scale * fy, COLORS["resultant"], 2.2)
+
+
+def draw_enclosure(ax: Axes, s: State, alpha_tip: float) -> bool:
+    """Mark the four contacts of the enclosure test and the two gaps between them.
+
+    ``alpha_tip`` is the angle (radians) of the second point of this finger on the circle. The
+    other finger's contacts are the mirror images about the vertical through the centre. Returns
+    whether the four points enclose more than 180 degrees (``alpha_1 < 90 < alpha_T``).
+    """
+    a1 = s.q1
+    at = a1 + (alpha_tip - a1) % (2 * math.pi)
+    ok = a1 < math.pi / 2 < at
+    r = s.r
+    pts = [a1, at, -a1, -at]
+    for a in pts:
+        ax.plot(s.cx + r * math.sin(a), s.cy - r * math.cos(a), "o", ms=7, mfc="white",
+                mec="k", mew=1.5, zorder=7)
+    # the gap at the bottom (between the two link-1 points) and at the top (between the tips)
+    gap_color = "#1e8449" if ok else "#c0392b"
+    d = 2.15 * r
+    # matplotlib arcs are measured CCW from +x; our alpha from -y towards +x
+    for lo, hi in ((-a1, a1), (at, 2 * math.pi - at)):
+        t1, t2 = math.degrees(lo) - 90.0, math.degrees(hi) - 90.0
+        ax.add_patch(Arc((s.cx, s.cy), d, d, theta1=t1, theta2=t2, color=gap_color, lw=3,
+                         zorder=6))
+    return ok
+
+
+# --------------------------------------------------------------------------- scenes
+
+
+def scene_limits(finger: Finger, r: float, x_c: float, center_y: Sequence[float],
+                 mirror: bool = True, history: History | None = None,
+                 ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """Axis limits (units of ``l``) that show the finger, its mirror and the object throughout.
+
+    With ``history`` the deflected finger of every recorded state is kept in view as well.
+    """
+    ln = finger.length
+    xb, yb = finger.x_box / ln, finger.y_box / ln
+    r_n, xc = r / ln, x_c / ln
+    cy = np.asarray(center_y, dtype=float)
+    cy = cy[np.isfinite(cy)] if cy.size else np.array([yb + r_n])
+    if cy.size == 0:
+        cy = np.array([yb + r_n])
+    x_max, y_max = max(xb, 1.0, xc + r_n), max(yb, 1.0, cy.max() + r_n)
+    if history is not None and len(history):
+        q1 = np.radians(finger.phi1 + history.theta1)
+        q2 = q1 + np.radians(finger.phi2 + history.theta2)
+        tx, ty = np.cos(q1) + np.cos(q2), np.sin(q1) + np.sin(q2)
+        x_max, y_max = max(x_max, tx.max(), 1.0), max(y_max, ty.max())
+    x_lo = -max(xb, 0.3) - 0.15 if mirror else min(-0.2, xc - r_n - 0.1)
+    y_lo = min(-0.3, cy.min() - r_n - 0.1)
+    return (x_lo, x_max + 0.15), (y_lo, y_max + 0.15)
+
+
+def draw_scene(ax: Axes, finger: Finger, *, mirror: bool = True, robot: bool = True,
+               rest: bool = True) -> None:
+    """Background of every scene: the robot face ``y <= 0``, the centreline, the rest finger
+    and (faintly) the mirrored finger that the model does not simulate."""
+    p1 = math.radians(finger.phi1)
+    p2 = p1 + math.radians(finger.phi2)
+    if robot:
+        ax.add_patch(Rectangle((-5, -1.0), 10, 1.0, fc="#e5e8ec", ec="none", zorder=0))
+        ax.axhline(0.0, color=COLORS["robot"], lw=1.0, zorder=1)
+    ax.axvline(0.0, color=COLORS["robot"], lw=0.8, ls=":", zorder=1)
+    if mirror:
+        draw_finger(ax, math.pi - p1, math.pi - p2, color=COLORS["mirror"], lw=3, joints=False,
+                    zorder=1)
+    if rest:
+        draw_finger(ax, p1, p2, color=COLORS["rest"], lw=1.5, ls="--", joints=False, zorder=2)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for spine in ax.spines.values():
+        spine.set_visible(False)
+
+
+def draw_state(ax: Axes, grasp: Grasp, i: int = -1, *, force_scale: float | None = None,
+               mirror: bool = True, limits=None, title: bool = True, q2: float | None = None,
+               enclosure: bool | None = None) -> State:
+    """Draw step ``i`` of a grasp: finger, object, contact forces and the contact case.
+
+    Parameters
+    ----------
+    ax : Axes
+        Target axes (cleared by the caller if needed).
+    grasp : Grasp
+        A result of :func:`grasplib.simulate`.
+    i : int
+        History index (default: the last state).
+    force_scale : float, optional
+        Drawn length per unit of normalised force; default: the largest force of the grasp is
+        drawn 0.45 l long.
+    mirror : bool
+        Also draw the (not simulated) mirrored finger at rest.
+    limits : tuple, optional
+        ``((x_lo, x_hi), (y_lo, y_hi))``; default from :func:`scene_limits`.
+    title : bool
+        Write the contact case, travel and force above the scene.
+    q2 : float, optional
+        Override the angle of link 2 (radians), used to show the joint-2 actuation of a link-1
+        contact; then no forces are drawn.
+    enclosure : bool, optional
+        Draw the enclosure test; default: on the last state of a two-point or link-1 decision.
+    """
+    s = state_at(grasp, i)
+    h = grasp.history
+    if force_scale is None:
+        fmax = float(np.nanmax(h.f_R)) if len(h) else 0.0
+        force_scale = 0.45 / fmax if fmax > 1e-12 else 0.0
+    draw_scene(ax, grasp.finger, mirror=mirror)
+    draw_object(ax, s.cx, s.cy, s.r)
+    q2_draw = s.q2 if q2 is None else q2
+    pts = draw_finger(ax, s.q1, q2_draw)
+    if q2 is None:
+        ax.plot([s.px], [s.py], "o", ms=5, color="k", zorder=7)
+        draw_forces(ax, s, force_scale)
+    last = (i % len(h)) == len(h) - 1
+    if enclosure is None:
+        enclosure = last and grasp.outcome in ("enveloping", "not_enveloping") and q2 is None
+    if enclosure:
+        a_tip = math.atan2(pts[2, 0] - s.cx, s.cy - pts[2, 1])
+        draw_enclosure(ax, s, a_tip)
+    (x_lo, x_hi), (y_lo, y_hi) = limits or scene_limits(grasp.finger, grasp.r, grasp.x_c,
+                                                         h.center_y, mirror, h)
+    ax.set_xlim(x_lo, x_hi)
+    ax.set_ylim(y_lo, y_hi)
+    if title:
+        text = CASE_LABELS.get(s.case, s.case) if q2 is None else "joint 2 actuated"
+        # bottom left, over the robot face, where it never hides the object
+        ax.text(0.02, 0.02, f"{text}\ny = {s.y:.3f} l,  $f_R\\,l/k_T$ = {s.f_R:.3f}",
+                transform=ax.transAxes, ha="left", va="bottom", fontsize=8, zorder=8,
+                bbox={"fc": "white", "ec": "none", "alpha": 0.8})
+    return s
+
+
+# --------------------------------------------------------------------------- traces
+
+
+def frame_indices(history: History, n_frames: int = 24) -> np.ndarray:
+    """History rows for an animation: evenly spaced in travel, plus every event row.
+
+    Rows recorded at the same travel (event location) are collapsed to the last one, except
+    event rows, which are kept so that jumps (e.g. the snap at breakaway) are visible.
+    """
+    n = len(history)
+    if n == 0:
+        return np.zeros(0, dtype=int)
+    y = np.asarray(history.y)
+    targets = np.linspace(y[0], y[-1], max(int(n_frames), 2))
+    picks = np.clip(np.searchsorted(y, targets, side="right") - 1, 0, n - 1)
+    events = np.nonzero(np.asarray(history.event) != "none")[0]
+    idx = np.unique(np.concatenate([picks, events, [0, n - 1]]))
+    return idx
+
+
+def _case_spans(ax: Axes, h: History) -> None:
+    if len(h) < 2:
+        return
+    cases = np.asarray(h.case)
+    start = 0
+    for k in range(1, len(h) + 1):
+        if k == len(h) or cases[k] != cases[start]:
+            y_end = h.y[k] if k < len(h) else h.y[-1]
+            if y_end > h.y[start]:
+                ax.axvspan(h.y[start], y_end, color=CASE_COLORS.get(cases[start], "#eee"),
+                           alpha=0.5, lw=0)
+            start = k
+
+
+def plot_traces(grasp: Grasp, axes: Sequence[Axes] | None = None,
+                quantities: Sequence[str] = ("theta", "force"), marker_y: float | None = None,
+                legend: bool = True) -> list[Axes]:
+    """Plot the history of a grasp against the travel ``y``, contact cases shaded.
+
+    ``quantities`` picks the panels: ``'theta'`` (deflections, degrees), ``'force'``
+    (``f_N``, ``|f_T|``, ``f_R``), ``'ratio'`` (``|f_T| / f_N`` against ``mu``), ``'alpha'``
+    (contact angle). ``marker_y`` draws a vertical line at that travel.
+    """
+    h = grasp.history
+    if axes is None:
+        fig, axes = plt.subplots(len(quantities), 1, figsize=(6, 1.9 * len(quantities)),
+                                 sharex=True, constrained_layout=True)
+        axes = np.atleast_1d(axes)
+    axes = list(axes)
+    for ax, q in zip(axes, quantities, strict=True):
+        _case_spans(ax, h)
+        if q == "theta":
+            ax.plot(h.y, h.theta1, color=COLORS["link"], label=r"$\theta_1$")
+            ax.plot(h.y, h.theta2, color=COLORS["wrap"], ls="--", label=r"$\theta_2$")
+            ax.set_ylabel("deflection (deg)")
+        elif q == "force":
+            ax.plot(h.y, h.f_N, color=COLORS["normal"], label=r"$f_N$")
+            ax.plot(h.y, np.abs(h.f_T), color=COLORS["friction"], ls="--", label=r"$|f_T|$")
+            ax.plot(h.y, h.f_R, color=COLORS["resultant"], lw=2, label=r"$f_R$")
+            ax.set_ylabel(r"force ($f\,l/k_T$)")
+        elif q == "ratio":
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ratio = np.where(h.f_N > 0, np.abs(h.f_T) / h.f_N, np.nan)
+            ax.plot(h.y, ratio, color=COLORS["friction"], label=r"$|f_T|/f_N$")
+            ax.axhline(grasp.finger.mu, color="k", ls=":", label=r"$\mu$")
+            ax.set_ylabel("friction use")
+        elif q == "alpha":
+            ax.plot(h.y, h.alpha, color=COLORS["object_edge"], label=r"$\alpha$")
+            ax.set_ylabel(r"$\alpha$ (deg)")
+        else:
+            raise ValueError(f"unknown quantity {q!r}")
+        if marker_y is not None:
+            ax.axvline(marker_y, color="k", lw=1)
+        if legend:
+            ax.legend(fontsize=7, loc="upper left", frameon=False, ncol=3)
+        ax.tick_params(labelsize=8)
+        ax.yaxis.label.set_size(8)
+    axes[-1].set_xlabel("travel since first contact, y / l", fontsize=8)
+    return axes
+
+
+def plot_grasp_range(gr, ax: Axes | None = None, legend: bool = True) -> Axes:
+    """Outcome of each object position of a :class:`grasplib.GraspRange` as a coloured strip."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7, 1.4), constrained_layout=True)
+    dx = float(gr.x_c[1] - gr.x_c[0]) if len(gr.x_c) > 1 else 0.01
+    seen = []
+    for x, o in zip(gr.x_c, gr.outcome, strict=True):
+        ax.add_patch(Rectangle((x - dx / 2, 0), dx, 1, fc=OUTCOME_COLORS[o], ec="none"))
+        if o not in seen:
+            seen.append(o)
+    ax.axvline(gr.x_c_max, color="k", lw=1.5)
+    ax.text(gr.x_c_max, 1.05, r"$(x_c)_{max}$" + f" = {gr.x_c_max:.2f}", ha="center",
+            va="bottom", fontsize=8)
+    ax.set_xlim(gr.x_c[0] - dx / 2, gr.x_c[-1] + dx / 2)
+    ax.set_ylim(0, 1.35)
+    ax.set_yticks([])
+    unit = "l" if gr.normalise == "l" else r"x_{box}"
+    ax.set_xlabel(f"object offset $x_c / {unit}$", fontsize=8)
+    if legend:
+        handles = [Rectangle((0, 0), 1, 1, fc=OUTCOME_COLORS[o]) for o in seen]
+        ax.legend(handles, [OUTCOME_LABELS[o] for o in seen], fontsize=7, frameon=False,
+                  loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return ax
+
+
+def _angle_arc(ax: Axes, center, r: float, a0: float, a1: float, label: str,
+               color: str = "k") -> None:
+    lo, hi = sorted((math.degrees(a0), math.degrees(a1)))
+    ax.add_patch(Arc(center, 2 * r, 2 * r, theta1=lo, theta2=hi, color=color, lw=1))
+    am = 0.5 * (a0 + a1)
+    ax.text(center[0] + 1.35 * r * math.cos(am), center[1] + 1.35 * r * math.sin(am), label,
+            ha="center", va="center", fontsize=10, color=color)
+
+
+def plot_finger_diagram(phi1: float = 25.0, phi2: float = 45.0, theta1: float = -12.0,
+                        theta2: float = 18.0, ax: Axes | None = None) -> Axes:
+    """Annotated sketch of one finger: rest pose, a deflected pose, angles and bounding box."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    f = Finger(phi1, phi2)
+    draw_scene(ax, f, rest=False)
+    p1, p2 = math.radians(phi1), math.radians(phi1 + phi2)
+    rest = draw_finger(ax, p1, p2, color=COLORS["rest"], lw=2.5, ls="-", label="rest")
+    q1 = math.radians(phi1 + theta1)
+    q2 = q1 + math.radians(phi2 + theta2)
+    pts = draw_finger(ax, q1, q2, label="deflected")
+    ax.add_patch(Rectangle((0, 0), f.x_box, f.y_box, fc="none", ec=COLORS["box"], ls=":",
+                           lw=1))
+    _angle_arc(ax, (0, 0), 0.35, 0.0, p1, r"$\varphi_1$", COLORS["rest"])
+    _angle_arc(ax, (0, 0), 0.55, p1, q1, r"$\theta_1$", COLORS["link"])
+    j = rest[1]
+    ax.plot([j[0], j[0] + 0.45 * math.cos(p1)], [j[1], j[1] + 0.45 * math.sin(p1)], ":",
+            color=COLORS["rest"])
+    _angle_arc(ax, tuple(j), 0.3, p1, p2, r"$\varphi_2$", COLORS["rest"])
+    jd = pts[1]
+    ax.plot([jd[0], jd[0] + 0.45 * math.cos(q1)], [jd[1], jd[1] + 0.45 * math.sin(q1)], ":",
+            color=COLORS["link"])
+    _angle_arc(ax, tuple(jd), 0.3, q1, q2, r"$\gamma$", COLORS["link"])
+    ax.text(pts[1, 0] + 0.05, pts[1, 1] - 0.12, "$J_2$", fontsize=10)
+    ax.text(pts[2, 0] + 0.04, pts[2, 1], "$T=(x_2, y_2)$", fontsize=10)
+    ax.text(-0.1, -0.15, "$O$", fontsize=10)
+    ax.text(f.x_box, -0.15, r"$x_{box}$", ha="center", fontsize=10, color=COLORS["box"])
+    ax.text(f.x_box + 0.05, f.y_box, r"$y_{box}$", fontsize=10, color=COLORS["box"])
+    ax.annotate("", xy=(-0.75, 1.9), xytext=(-0.75, 1.4),
+                arrowprops={"arrowstyle": "-|>", "color": COLORS["robot"]})
+    ax.text(-0.7, 1.65, "approach (+y)", fontsize=8, color=COLORS["robot"])
+    ax.text(-1.3, -0.2, "robot face", fontsize=8, color=COLORS["robot"])
+    ax.set_xlim(-1.45, 1.9)
+    ax.set_ylim(-0.35, 2.0)
+    ax.legend(loc="upper right", fontsize=8, frameon=False)
+    return ax
+
+
+def plot_parameterisations(designs: Sequence[tuple[str, float, float]],
+                           axes: Sequence[Axes] | None = None) -> list[Axes]:
+    """The same rest shapes drawn at equal link length (left) and at equal width (right).
+
+    ``designs`` lists ``(name, phi1, phi2)``.
+    """
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(8.0, 3.4), constrained_layout=True)
+    axes = list(axes)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, mode in zip(axes, ("l", "x_box"), strict=True):
+        for k, (name, p1, p2) in enumerate(designs):
+            f = Finger(p1, p2)
+            scale = 1.0 if mode == "l" else 1.0 / f.x_box
+            pts = _finger_xy(math.radians(p1), math.radians(p1 + p2)) * scale
+            c = colors[k % len(colors)]
+            ax.plot(pts[:, 0], pts[:, 1], "-o", color=c, lw=3, ms=5,
+                    label=f"{name} ({p1:g}, {p2:g})")
+            ax.plot(-pts[:, 0], pts[:, 1], "-", color=c, lw=1.5, alpha=0.35)
+        ax.axhline(0, color=COLORS["robot"], lw=1)
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.3)
+        ax.set_title("equal link length l = 1" if mode == "l" else "equal width x_box = 1",
+                     fontsize=9)
+        ax.tick_params(labelsize=8)
+    axes[0].legend(fontsize=8, frameon=False, loc="upper left")
+    return axes
+
+
+def plot_gallery(grasps: Sequence[Grasp], titles: Sequence[str] | None = None,
+                 ncols: int = 4) -> Figure:
+    """Final states of several grasps side by side (one panel each)."""
+    n = len(grasps)
+    nrows = max(1, math.ceil(n / ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(2.6 * ncols, 2.6 * nrows),
+                             constrained_layout=True, squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= n:
+            ax.set_visible(False)
+            continue
+        g = grasps[k]
+        if len(g.history):
+            draw_state(ax, g, -1, title=False)
+        else:
+            draw_scene(ax, g.finger)
+        t = titles[k] if titles else OUTCOME_LABELS.get(g.outcome, g.outcome)
+        ax.set_title(t, fontsize=8)
+    return fig
+
+
+# --------------------------------------------------------------------------- animations
+
+
+def grasp_frames(
+    grasp: Grasp, n_frames: int = 24, n_wrap: int = 6
+) -> list[tuple[int, float | None]]:
+    """Frame list of a grasp animation: ``(history index, link-2 angle override or None)``.
+
+    A grasp decided on link 1 ends with the joint-2 actuation: ``n_wrap`` extra frames turn
+    link 2 about joint 2 until it meets the object (the wrap test). Always at least two frames.
+    """
+    h = grasp.history
+    frames: list[tuple[int, float | None]] = [(int(i), None) for i in frame_indices(h, n_frames)]
+    if grasp.outcome in ("link1_wrap", "link1_wrap_failed") and len(h):
+        s = state_at(grasp, -1)
+        q2_end, reaches, _ = wrap_pose(s.q1, s.cx, s.cy, s.r)
+        if not reaches:
+            q2_end = s.q2 + math.radians(60.0)
+        q2_end = s.q2 + (q2_end - s.q2) % (2 * math.pi)
+        for q in np.linspace(s.q2, q2_end, max(n_wrap, 2))[1:]:
+            frames.append((len(h) - 1, float(q)))
+    if len(frames) == 1:
+        frames.append(frames[0])
+    return frames
+
+
+def animate_grasp(grasp: Grasp, n_frames: int = 24, *, dpi: int = 80, interval: int = 250,
+                  traces: bool = True, figsize: tuple[float, float] | None = None) -> FuncAnimation:
+    """A :class:`~matplotlib.animation.FuncAnimation` of one grasp (scene, and traces).
+
+    The left panel shows the finger, the object and the contact forces at each frame; the right
+    panels (``traces=True``) show deflections and forces against travel with the current travel
+    marked. The figure is closed after the animation is built (no stray inline image).
+    """
+    h = grasp.history
+    traces = traces and len(h) >= 3
+    frames = grasp_frames(grasp, n_frames)
+    fmax = float(np.nanmax(h.f_R)) if len(h) else 0.0
+    scale = 0.45 / fmax if fmax > 1e-12 else 0.0
+    limits = scene_limits(grasp.finger, grasp.r, grasp.x_c, h.center_y, True, h)
+    if figsize is None:
+        figsize = (8.0, 3.6) if traces else (4.2, 3.8)
+    fig = plt.figure(figsize=figsize, dpi=dpi)
+    if traces:
+        gs = fig.add_gridspec(2, 2, width_ratios=[1.05, 1.0], hspace=0.12, wspace=0.25,
+                              left=0.02, right=0.98, top=0.86, bottom=0.13)
+        ax_scene = fig.add_subplot(gs[:, 0])
+        ax_t = [fig.add_subplot(gs[0, 1])]
+        ax_t.append(fig.add_subplot(gs[1, 1], sharex=ax_t[0]))
+    else:
+        ax_scene = fig.add_subplot(1, 1, 1)
+        ax_t = []
+    fig.suptitle(_grasp_title(grasp), fontsize=9)
+
+    def update(k: int):
+        i, q2 = frames[k]
+        ax_scene.clear()
+        draw_state(ax_scene, grasp, i, force_scale=scale, limits=limits, q2=q2,
+                   enclosure=(k == len(frames) - 1
+                              and grasp.outcome in ("enveloping", "not_enveloping")))
+        if q2 is not None and k == len(frames) - 1:
+            _draw_wrap_verdict(ax_scene, grasp, q2)
+        for ax in ax_t:
+            ax.clear()
+        if ax_t:
+            plot_traces(grasp, ax_t, marker_y=float(h.y[i]), legend=True)
+            ax_t[0].tick_params(labelbottom=False)
+            ax_t[0].set_xlabel("")
+        return []
+
+    anim = FuncAnimation(fig, update, frames=len(frames), interval=interval, blit=False)
+    plt.close(fig)
+    return anim
+
+
+def _draw_wrap_verdict(ax: Axes, grasp: Grasp, q2: float) -> None:
+    s = state_at(grasp, -1)
+    tip = _finger_xy(s.q1, q2)[2]
+    a_tip = math.atan2(tip[0] - s.cx, s.cy - tip[1])
+    draw_enclosure(ax, s, a_tip)
+
+
+def _grasp_title(grasp: Grasp) -> str:
+    f = grasp.finger
+    return (rf"$\varphi_1$={f.phi1:g}°, $\varphi_2$={f.phi2:g}°, $k_1/k_2$={f.k_ratio:g}, "
+            rf"$\mu$={f.mu:g}, r={grasp.r / f.length:g} l, $x_c$={grasp.x_c / f.length:g} l"
+            f"  →  {OUTCOME_LABELS.get(grasp.outcome, grasp.outcome)}")
+
+
+def quantize_png(png: bytes, colors: int = 64) -> bytes:
+    """Re-encode PNG bytes with a palette of ``colors`` colours (line drawings lose nothing
+    visible; the file shrinks about four-fold)."""
+    from PIL import Image
+
+    im = Image.open(io.BytesIO(png)).convert("RGB")
+    out = io.BytesIO()
+    im.quantize(colors=colors, method=Image.Quantize.MEDIANCUT).save(out, format="PNG",
+                                                                      optimize=True)
+    return out.getvalue()
+
+
+_PNG_FRAME = re.compile(r"data:image/png;base64,([A-Za-z0-9+/=\\\n]+)")
+
+
+def _shrink_frames(html: str, colors: int) -> str:
+    def repl(m: re.Match) -> str:
+        raw = base64.b64decode(m.group(1).replace("\\\n", "").replace("\n", ""))
+        return "data:image/png;base64," + base64.b64encode(quantize_png(raw, colors)).decode()
+
+    return _PNG_FRAME.sub(repl, html)
+
+
+_REMOTE_LINK = re.compile(r"<link\b[^>]*href\s*=\s*[\"']?(?:https?:)?//[^>]*>", re.IGNORECASE)
+
+
+def strip_remote_links(html: str) -> str:
+    """Remove ``<link ... href="http(s)://...">`` tags (to_jshtml's FontAwesome stylesheet)."""
+    return _REMOTE_LINK.sub("", html)
+
+
+def animation_html(anim_or_grasp, n_frames: int = 24, *, colors: int | None = 64,
+                   **kwargs) -> str:
+    """Offline HTML of a frame-slider animation (``to_jshtml`` without remote links).
+
+    Accepts a :class:`~matplotlib.animation.FuncAnimation` or a :class:`grasplib.Grasp` (then
+    animated with :func:`animate_grasp`, ``n_frames`` and ``kwargs``). The PNG frames are
+    re-encoded with a ``colors``-colour palette (``None`` keeps them as rendered). Show the
+    result in a notebook with ``IPython.display.HTML(...)``.
+    """
+    anim = anim_or_grasp
+    if isinstance(anim_or_grasp, Grasp):
+        anim = animate_grasp(anim_or_grasp, n_frames, **kwargs)
+    html = strip_remote_links(anim.to_jshtml(default_mode="once"))
+    return _shrink_frames(html, colors) if colors else html
+
+
+# --------------------------------------------------------------------------- explorers
+
+
+def figure_png(fig: Figure, dpi: int = 80, colors: int | None = 64) -> bytes:
+    """PNG bytes of a figure (the figure is closed), palette-reduced unless ``colors=None``."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    return quantize_png(buf.getvalue(), colors) if colors else buf.getvalue()
+
+
+_EXPLORER_TEMPLATE = """
+<div class="grasp-explorer" id="{uid}" style="max-width:{width}px">
+  <img id="{uid}-img" alt="{alt}" style="width:100%;height:auto" src="{first}">
+  <div style="display:grid;grid-template-columns:auto 1fr auto;gap:0.2em 0.6em;
+              align-items:center;font-size:0.9em">
+    {rows}
+  </div>
+</div>
+<script>
+(function() {{
+  const frames = {frames};
+  const shape = {shape};
+  const root = document.getElementById("{uid}");
+  const inputs = Array.from(root.querySelectorAll("input[type=range]"));
+  const outs = Array.from(root.querySelectorAll("output"));
+  const values = {values};
+  function show() {{
+    let k = 0;
+    inputs.forEach((inp, d) => {{
+      const i = parseInt(inp.value);
+      outs[d].textContent = values[d][i];
+      k = k * shape[d] + i;
+    }});
+    document.getElementById("{uid}-img").src = frames[k];
+  }}
+  inputs.forEach(inp => inp.addEventListener("input", show));
+  show();
+}})();
+</script>
+"""
+
+_uid_counter = itertools.count()
+
+
+def explorer_html(axes: Sequence[tuple[str, Sequence[float], str]],
+                  render: Callable[..., bytes], *, width: int = 640,
+                  initial: Sequence[int] | None = None, alt: str = "precomputed explorer") -> str:
+    """Self-contained HTML: one picture per grid point, chosen with one range input per axis.
+
+    Parameters
+    ----------
+    axes : sequence of ``(label, values, unit)``
+        The grid axes; the frames are rendered for every combination (last axis fastest).
+    render : callable
+        ``render(*values) -> PNG bytes`` for one grid point.
+    width : int
+        Maximum displayed width in CSS pixels.
+    initial : sequence of int, optional
+        Initial slider positions (default: the middle of each axis).
+    alt : str
+        Alternative text of the picture.
+
+    Returns
+    -------
+    str
+        HTML with the frames as ``data:`` URIs and a few lines of inline JavaScript; it needs
+        neither a kernel nor a network connection.
+    """
+    grids = [list(v) for _, v, _ in axes]
+    frames = []
+    for combo in itertools.product(*grids):
+        frames.append("data:image/png;base64," + base64.b64encode(render(*combo)).decode())
+    uid = f"gexp{next(_uid_counter)}-{abs(hash(tuple(frames[0][-40:]))) % 10**8}"
+    if initial is None:
+        initial = [len(g) // 2 for g in grids]
+    rows = []
+    for (label, values, unit), i0 in zip(axes, initial, strict=True):
+        rows.append(
+            f"<label>{_html.escape(label)}</label>"
+            f'<input type="range" min="0" max="{len(values) - 1}" step="1" value="{i0}" '
+            f'aria-label="{_html.escape(label)}">'
+            f"<span><output>{values[i0]:g}</output> {_html.escape(unit)}</span>"
+        )
+    k0 = 0
+    for g, i0 in zip(grids, initial, strict=True):
+        k0 = k0 * len(g) + i0
+    value_text = [[f"{v:g}" for v in g] for g in grids]
+    return _EXPLORER_TEMPLATE.format(
+        uid=uid, width=width, alt=_html.escape(alt), first=frames[k0],
+        rows="\n    ".join(rows), frames=json.dumps(frames),
+        shape=json.dumps([len(g) for g in grids]), values=json.dumps(value_text),
+    )
+
+
+def _grasp_explorer_frame(phi1: float, phi2: float, r: float, k_ratio: float, mu: float,
+                          dpi: int) -> bytes:
+    from .simulate import simulate
+    from .sweep import grasp_range
+
+    finger = Finger(phi1, phi2, k_ratio, mu)
+    gr = grasp_range(finger, r, dx=0.02)
+    fig = plt.figure(figsize=(5.2, 4.6), dpi=dpi)
+    gs = fig.add_gridspec(2, 1, height_ratios=[4.2, 1.0], hspace=0.35, left=0.03, right=0.97,
+                          top=0.9, bottom=0.1)
+    ax = fig.add_subplot(gs[0])
+    ax_s = fig.add_subplot(gs[1])
+    x_show = gr.x_c_max if np.any(gr.success) else float(gr.x_c[len(gr.x_c) // 2])
+    g = simulate(finger, r, x_show)
+    limits = ((-1.05 * (2 + r), 2.0 + 2 * r), (-0.35, 2.1 + 2 * r))
+    if len(g.history):
+        draw_state(ax, g, -1, limits=limits, title=False)
+    else:
+        draw_scene(ax, finger)
+        draw_object(ax, x_show, finger.y_box + r, r)
+        ax.set_xlim(*limits[0])
+        ax.set_ylim(*limits[1])
+    ax.set_title(f"φ1 = {phi1:g}°, φ2 = {phi2:g}°:  (x_c)max = {gr.x_c_max:.2f} l\n"
+                 f"shown: x_c = {x_show:.2f} l, {OUTCOME_LABELS[g.outcome]}", fontsize=8)
+    plot_grasp_range(gr, ax_s, legend=False)
+    ax_s.set_xlim(0, 2.0 + 2 * r)
+    ax_s.tick_params(labelsize=7)
+    return figure_png(fig, dpi)
+
+
+def grasp_explorer_html(phi1_values: Sequence[float], phi2_values: Sequence[float], r: float,
+                        k_ratio: float = 0.1, mu: float = 2.0, dpi: int = 60,
+                        width: int = 520) -> str:
+    """Precomputed explorer over ``(phi1, phi2)``: for each design, the final state of the grasp
+    at the largest successful offset and the outcome strip over all offsets (step 0.02 l).
+
+    Costs one :func:`grasplib.grasp_range` and one :func:`grasplib.simulate` per grid point.
+    """
+    return explorer_html(
+        [("φ1", phi1_values, "deg"), ("φ2", phi2_values, "deg")],
+        lambda a, b: _grasp_explorer_frame(a, b, r, k_ratio, mu, dpi),
+        width=width, alt=f"grasp outcome explorer, r = {r} l",
+    )
+
+
+def _kinematics_frame(phi1: float, phi2: float, dpi: int) -> bytes:
+    finger = Finger(phi1, phi2)
+    fig, ax = plt.subplots(figsize=(4.0, 3.4), dpi=dpi)
+    draw_scene(ax, finger, rest=False)
+    pts = draw_finger(ax, math.radians(phi1), math.radians(phi1 + phi2))
+    xb, yb = finger.x_box, finger.y_box
+    ax.add_patch(Rectangle((0, 0), xb, yb, fc="none", ec=COLORS["box"], ls="--", lw=1))
+    ax.plot([pts[2, 0]], [pts[2, 1]], "s", color=COLORS["box"], ms=5)
+    ax.set_xlim(-2.1, 2.1)
+    ax.set_ylim(-0.3, 2.15)
+    ax.set_title(f"x_box = {xb:.2f} l,  y_box = {yb:.2f} l,  y_box/x_box = "
+                 f"{yb / xb if xb > 1e-9 else float('inf'):.2f}", fontsize=8)
+    fig.subplots_adjust(left=0.02, right=0.98, bottom=0.02, top=0.9)
+    return figure_png(fig, dpi)
+
+
+def kinematics_explorer_html(phi1_values: Sequence[float], phi2_values: Sequence[float],
+                             dpi: int = 60, width: int = 420) -> str:
+    """Precomputed explorer of the rest shape and bounding box over ``(phi1, phi2)``."""
+    return explorer_html(
+        [("φ1", phi1_values, "deg"), ("φ2", phi2_values, "deg")],
+        lambda a, b: _kinematics_frame(a, b, dpi), width=width, alt="rest shape explorer",
+    )

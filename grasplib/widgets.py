@@ -1,0 +1,284 @@
+"""Interactive explorers for readers running the notebooks (ipywidgets).
+
+The widgets need a live kernel: in the static HTML book they show nothing (the book uses the
+precomputed animations of :mod:`grasplib.plots` there). ``ipywidgets`` is imported inside the
+functions, so ``import grasplib`` (and this module) stays light.
+
+Each explorer draws with matplotlib's Agg renderer into an ``ipywidgets.Image``, which works in
+any Jupyter front end without extra extensions. :class:`GraspExplorer` simulates once per
+change of a design or object parameter (one :func:`grasplib.simulate` call, 5-50 ms); moving
+the travel slider only picks a recorded state of that simulation and redraws.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+
+from . import plots
+from .geometry import Finger
+from .simulate import Options, simulate
+
+__all__ = ["GraspExplorer", "KinematicsExplorer", "grasp_explorer", "kinematics_explorer"]
+
+
+def _render(fig: Figure, dpi: int) -> bytes:
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    # fast zlib level: the default spends most of a redraw compressing the picture
+    fig.savefig(buf, format="png", dpi=dpi, pil_kwargs={"compress_level": 1})
+    return buf.getvalue()
+
+
+class GraspExplorer:
+    """Sliders for ``phi1, phi2, k1/k2, r, x_c, mu`` and the travel ``y`` of one grasp.
+
+    Parameters
+    ----------
+    phi1, phi2 : float
+        Initial rest angles (degrees).
+    k_ratio : float
+        Initial stiffness ratio ``k1 / k2``.
+    r, x_c : float
+        Initial object radius and offset (units of ``l``).
+    mu : float
+        Initial friction coefficient.
+    options : Options, optional
+        Modelling choices passed to :func:`grasplib.simulate`.
+    traces : bool
+        Show deflections and forces against travel next to the scene (redrawn once per
+        simulation, not when only the travel changes).
+    dpi : int
+        Resolution of the drawn picture.
+
+    Attributes
+    ----------
+    grasp : Grasp
+        The current simulation.
+    index : int
+        The history row on display.
+    n_simulations : int
+        How many times :func:`grasplib.simulate` has been called (one per parameter change).
+    sliders : dict
+        The parameter sliders by name, plus ``'y'`` for the travel.
+    widget : ipywidgets.Widget
+        The assembled explorer (displaying the object displays it).
+    """
+
+    def __init__(self, phi1: float = 25.0, phi2: float = 45.0, k_ratio: float = 0.1,
+                 r: float = 0.5, x_c: float = 0.5, mu: float = 2.0, *,
+                 options: Options | None = None, traces: bool = True, dpi: int = 80) -> None:
+        import ipywidgets as w
+
+        self.options = options or Options()
+        self.traces = traces
+        self.dpi = dpi
+        self.n_simulations = 0
+        self.index = 0
+        self._busy = False
+        lay = w.Layout(width="98%")
+        style = {"description_width": "70px"}
+
+        def fs(desc, value, lo, hi, step, fmt=".2f"):
+            return w.FloatSlider(value=value, min=lo, max=hi, step=step, description=desc,
+                                 continuous_update=False, readout_format=fmt, layout=lay,
+                                 style=style)
+
+        self.sliders: dict[str, Any] = {
+            "phi1": fs("φ1 (deg)", phi1, 0, 90, 1, ".0f"),
+            "phi2": fs("φ2 (deg)", phi2, 0, 90, 1, ".0f"),
+            "k_ratio": w.FloatLogSlider(value=k_ratio, base=10, min=-2, max=2, step=0.1,
+                                        description="k1/k2", continuous_update=False,
+                                        readout_format=".3g", layout=lay, style=style),
+            "r": fs("r / l", r, 0.05, 1.5, 0.01),
+            "x_c": fs("x_c / l", x_c, 0.0, 2.5, 0.01),
+            "mu": fs("μ", mu, 0.0, 3.0, 0.05),
+            "y": w.FloatSlider(value=0.0, min=0.0, max=1.0, step=0.001, description="travel y",
+                               continuous_update=True, readout_format=".3f", layout=lay,
+                               style=style),
+        }
+        self.image = w.Image(format="png", layout=w.Layout(width="49%"))
+        self.trace_image = w.Image(format="png", layout=w.Layout(width="49%"))
+        self.status = w.HTML()
+        for name, s in self.sliders.items():
+            s.observe(self._on_travel if name == "y" else self._on_param, names="value")
+        left = w.VBox([self.sliders[k] for k in ("phi1", "phi2", "k_ratio", "mu")],
+                      layout=w.Layout(width="50%"))
+        right = w.VBox([self.sliders[k] for k in ("r", "x_c")], layout=w.Layout(width="50%"))
+        pictures = [self.image, self.trace_image] if traces else [self.image]
+        self.widget = w.VBox([w.HBox([left, right]), self.sliders["y"], self.status,
+                              w.HBox(pictures)])
+        self._simulate()
+
+    # -- state --------------------------------------------------------------------------
+    @property
+    def finger(self) -> Finger:
+        """The finger described by the current slider values."""
+        s = self.sliders
+        return Finger(s["phi1"].value, s["phi2"].value, s["k_ratio"].value, s["mu"].value)
+
+    def set(self, **values: float) -> None:
+        """Set several sliders at once (one simulation), e.g. ``set(phi1=40, x_c=0.7)``."""
+        self._busy = True
+        try:
+            for k, v in values.items():
+                self.sliders[k].value = v
+        finally:
+            self._busy = False
+        if set(values) - {"y"}:
+            self._simulate()
+        else:
+            self._on_travel(None)
+
+    def _simulate(self) -> None:
+        s = self.sliders
+        self.grasp = simulate(self.finger, s["r"].value, s["x_c"].value, self.options)
+        self.n_simulations += 1
+        h = self.grasp.history
+        y_end = float(h.y[-1]) if len(h) else 0.0
+        self._busy = True
+        try:
+            s["y"].max = max(y_end, 1e-3)
+            s["y"].value = y_end
+        finally:
+            self._busy = False
+        self.index = len(h) - 1
+        self._redraw_traces()
+        self._redraw()
+
+    def _on_param(self, change) -> None:
+        if not self._busy:
+            self._simulate()
+
+    def _on_travel(self, change) -> None:
+        if self._busy:
+            return
+        h = self.grasp.history
+        if len(h) == 0:
+            return
+        y = self.sliders["y"].value
+        self.index = int(np.clip(np.searchsorted(h.y, y + 1e-12, side="right") - 1,
+                                 0, len(h) - 1))
+        self._redraw()
+
+    def _redraw(self) -> None:
+        """Redraw the scene (every travel change) and the status line."""
+        g = self.grasp
+        h = g.history
+        fig = Figure(figsize=(4.2, 3.6))
+        ax = fig.add_subplot(1, 1, 1)
+        fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.99)
+        if len(h) == 0:
+            plots.draw_scene(ax, g.finger)
+            r_n, x_n = g.r / g.finger.length, g.x_c / g.finger.length
+            y_top = g.finger.y_box / g.finger.length + r_n
+            plots.draw_object(ax, x_n, y_top, r_n)
+            lim = plots.scene_limits(g.finger, g.r, g.x_c, [y_top])
+            ax.set_xlim(*lim[0])
+            ax.set_ylim(*lim[1])
+        else:
+            plots.draw_state(ax, g, self.index)
+        self.image.value = _render(fig, self.dpi)
+        self.status.value = (
+            f"<b>{plots.OUTCOME_LABELS.get(g.outcome, g.outcome)}</b> &nbsp; first contact: "
+            f"{g.first_contact}; peak force f<sub>R</sub> l/k<sub>T</sub> = {g.max_force:.3g}; "
+            f"{len(h)} recorded states"
+        )
+
+    def _redraw_traces(self) -> None:
+        """Redraw the traces against travel (once per simulation)."""
+        g = self.grasp
+        if not self.traces:
+            return
+        fig = Figure(figsize=(4.4, 3.6))
+        axt = [fig.add_subplot(2, 1, 1)]
+        axt.append(fig.add_subplot(2, 1, 2, sharex=axt[0]))
+        fig.subplots_adjust(left=0.17, right=0.97, bottom=0.13, top=0.97, hspace=0.1)
+        if len(g.history):
+            plots.plot_traces(g, axt)
+            axt[0].tick_params(labelbottom=False)
+            axt[0].set_xlabel("")
+        self.trace_image.value = _render(fig, self.dpi)
+
+    def _ipython_display_(self) -> None:
+        from IPython.display import display
+
+        display(self.widget)
+
+
+def grasp_explorer(**kwargs: Any) -> GraspExplorer:
+    """Build a :class:`GraspExplorer` (keyword arguments as its constructor); display it by
+    leaving it as the last expression of a notebook cell."""
+    return GraspExplorer(**kwargs)
+
+
+class KinematicsExplorer:
+    """Sliders for the rest angles and the deflections of one finger.
+
+    Draws the rest finger (dashed), the deflected finger, the bounding box at rest, and the tip
+    position computed by the forward kinematics; the status line repeats the deflections
+    recovered from the tip by the inverse kinematics (elbow branch).
+    """
+
+    def __init__(self, phi1: float = 25.0, phi2: float = 45.0, theta1: float = -10.0,
+                 theta2: float = 20.0, dpi: int = 80) -> None:
+        import ipywidgets as w
+
+        self.dpi = dpi
+        lay = w.Layout(width="98%")
+
+        def fs(desc, value, lo, hi):
+            return w.FloatSlider(value=value, min=lo, max=hi, step=1, description=desc,
+                                 readout_format=".0f", layout=lay)
+
+        self.sliders = {
+            "phi1": fs("φ1 (deg)", phi1, 0, 90),
+            "phi2": fs("φ2 (deg)", phi2, 0, 90),
+            "theta1": fs("θ1 (deg)", theta1, -90, 90),
+            "theta2": fs("θ2 (deg)", theta2, -90, 90),
+        }
+        self.image = w.Image(format="png")
+        self.status = w.HTML()
+        for s in self.sliders.values():
+            s.observe(lambda change: self._redraw(), names="value")
+        self.widget = w.VBox([*self.sliders.values(), self.status, self.image])
+        self._redraw()
+
+    def _redraw(self) -> None:
+        v = {k: s.value for k, s in self.sliders.items()}
+        f = Finger(v["phi1"], v["phi2"])
+        fig = Figure(figsize=(4.6, 3.6))
+        ax = fig.add_subplot(1, 1, 1)
+        plots.draw_scene(ax, f)
+        ax.add_patch(Rectangle((0, 0), f.x_box, f.y_box, fc="none", ec=plots.COLORS["box"],
+                               ls=":", lw=1))
+        q1 = math.radians(v["phi1"] + v["theta1"])
+        q2 = q1 + math.radians(v["phi2"] + v["theta2"])
+        pts = plots.draw_finger(ax, q1, q2)
+        ax.plot([pts[2, 0]], [pts[2, 1]], "o", color="k", ms=4)
+        ax.set_xlim(-2.1, 2.1)
+        ax.set_ylim(-2.1, 2.1)
+        fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.99)
+        self.image.value = _render(fig, self.dpi)
+        th1, th2, ok = f.inverse_tip(pts[2, 0], pts[2, 1])
+        self.status.value = (
+            f"tip ({pts[2, 0]:.3f}, {pts[2, 1]:.3f}) l; rest box x_box = {f.x_box:.3f}, "
+            f"y_box = {f.y_box:.3f}; inverse kinematics gives θ1 = {float(th1):.2f}°, "
+            f"θ2 = {float(th2):.2f}°" + ("" if ok else " (out of reach)")
+        )
+
+    def _ipython_display_(self) -> None:
+        from IPython.display import display
+
+        display(self.widget)
+
+
+def kinematics_explorer(**kwargs: Any) -> KinematicsExplorer:
+    """Build a :class:`KinematicsExplorer` (keyword arguments as its constructor)."""
+    return KinematicsExplorer(**kwargs)

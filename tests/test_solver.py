@@ -1,0 +1,239 @@
+"""Physics invariants of the solver: each test can fail if the mechanics is wrong."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from grasplib import Finger, Options, grasp_range, simulate, simulate_batch
+from grasplib.contact import encloses, torque_residuals
+from grasplib.simulate import OUTCOMES
+
+MU = 2.0
+
+# (phi1, phi2, k_ratio, r, x_c) chosen to visit every contact case and outcome
+CASES = [
+    (25, 45, 0.1, 0.5, 0.60),   # link 2 -> two-point, enveloping
+    (25, 45, 0.1, 0.5, 0.90),   # tip stick -> slide -> link 2 -> limit
+    (40, 45, 0.1, 0.5, 0.60),   # tip stick -> snap -> link 2 -> two-point
+    (40, 45, 0.1, 0.9, 0.80),   # long sticking
+    (45, 0, 0.1, 0.5, 0.42),    # link 2 -> joint 2 -> link 1
+    (20, 90, 0.1, 0.5, 0.29),   # separation and a new contact
+    (25, 45, 10.0, 0.1, 0.90),  # stiff base
+    (60, 15, 1.0, 0.9, 0.50),
+    (10, 80, 0.1, 0.9, 0.30),
+    (5, 0, 0.1, 0.5, 0.70),
+]
+
+
+def _grasps(options=None):
+    return [simulate(Finger(p1, p2, k, MU), r, xc, options) for p1, p2, k, r, xc in CASES]
+
+
+@pytest.fixture(scope="module")
+def grasps():
+    return _grasps()
+
+
+def _raw(g, f):
+    """Normalised force f l / k_T back to the solver's units (k2 = 1, l = 1)."""
+    k_t = g.finger.k_ratio / (1.0 + g.finger.k_ratio)
+    return f * k_t
+
+
+def test_cases_visit_every_contact_state(grasps):
+    seen = set()
+    for g in grasps:
+        seen |= set(g.history.case)
+    assert seen == {"tip_stick", "tip_slide", "link2", "joint2", "link1"}
+
+
+def test_torque_balance_residuals(grasps):
+    for g in grasps:
+        h = g.history
+        f = g.finger
+        q1 = np.radians(f.phi1 + h.theta1)
+        q2 = q1 + np.radians(f.phi2 + h.theta2)
+        on2 = np.isin(h.case, ["tip_stick", "tip_slide", "link2"])
+        r1, r2 = torque_residuals(
+            q1, q2, h.contact[:, 0], h.contact[:, 1], np.radians(h.alpha),
+            _raw(g, h.f_N), _raw(g, h.f_T), on2, f.k_ratio, 1.0,
+            np.radians(f.phi1), np.radians(f.phi2))
+        assert np.max(np.abs(r1)) < 1e-9, (g.finger, g.x_c)
+        assert np.max(np.abs(r2)) < 1e-9, (g.finger, g.x_c)
+
+
+def test_contact_point_lies_on_the_object(grasps):
+    for g in grasps:
+        h = g.history
+        d = np.hypot(h.contact[:, 0] - g.x_c, h.contact[:, 1] - h.center_y)
+        assert np.allclose(d, g.r, atol=1e-9)
+        a = np.radians(h.alpha)
+        assert np.allclose(h.contact[:, 0], g.x_c + g.r * np.sin(a), atol=1e-9)
+
+
+def test_friction_cone(grasps):
+    for g in grasps:
+        h = g.history
+        stick = h.case == "tip_stick"
+        ordinary = h.event == "none"
+        fn, ft = h.f_N, h.f_T
+        assert np.all(fn[ordinary] >= -1e-12)
+        inside = stick & ordinary
+        assert np.all(np.abs(ft[inside]) <= MU * fn[inside] + 1e-9)
+        slide = ~stick
+        assert np.allclose(np.abs(ft[slide]), MU * np.abs(fn[slide]), rtol=1e-12, atol=1e-15)
+        # a stick-slip event is located on the cone boundary, unless the tip slips at once
+        slip = stick & (h.event == "slip") & (h.y > 1e-6)
+        assert np.allclose(np.abs(ft[slip]), MU * fn[slip], rtol=1e-5)
+
+
+def _segment_distance(px, py, ax, ay, bx, by):
+    dx, dy = bx - ax, by - ay
+    t = np.clip(((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy), 0, 1)
+    return np.hypot(px - ax - t * dx, py - ay - t * dy)
+
+
+def test_no_penetration(grasps):
+    for g in grasps:
+        h = g.history
+        j2x, j2y, tx, ty = g.finger.forward(h.theta1, h.theta2)
+        cx, cy = g.x_c, h.center_y
+        d1 = _segment_distance(cx, cy, 0 * j2x, 0 * j2y, j2x, j2y)
+        d2 = _segment_distance(cx, cy, j2x, j2y, tx, ty)
+        ordinary = h.event == "none"
+        assert np.all(np.minimum(d1, d2)[ordinary] >= g.r - 1e-9), (g.finger, g.x_c)
+        # at a located event (two-point contact) the overlap is within the event tolerance
+        assert np.all(np.minimum(d1, d2) >= g.r - 1e-6)
+
+
+def test_history_is_ordered_and_named(grasps):
+    for g in grasps:
+        assert np.all(np.diff(g.history.y) >= 0)
+        assert g.outcome in OUTCOMES
+        assert g.first_contact in {"tip", "link1", "link2", "joint2", "none", "outside"}
+
+
+def test_stuck_tip_follows_eq1_and_the_object(grasps):
+    n_checked = 0
+    for g in grasps:
+        h = g.history
+        f = g.finger
+        stick = (h.case == "tip_stick") & (h.y > 0)
+        if not stick.any():
+            continue
+        x2, y2 = h.contact[stick, 0], h.contact[stick, 1]
+        gamma = np.arccos((x2**2 + y2**2) / 2.0 - 1.0)
+        th2 = np.degrees(gamma) - f.phi2
+        th1 = np.degrees(np.arccos(x2 / (2 * np.cos(gamma / 2))) - gamma / 2) - f.phi1
+        assert np.allclose(h.theta2[stick], th2, atol=1e-9)
+        assert np.allclose(h.theta1[stick], th1, atol=1e-9)
+        # the stuck point is a material point of the object: fixed in the object's frame
+        rel = np.stack([x2 - g.x_c, y2 - h.center_y[stick]], axis=1)
+        assert np.allclose(rel, rel[0], atol=1e-12)
+        n_checked += 1
+    assert n_checked >= 3
+
+
+def test_straight_finger_on_link1_loads_only_joint1():
+    opts = Options(link1="repeat")
+    for xc in (0.2, 0.4, 0.6):
+        g = simulate(Finger(30, 0, 0.1, MU), 0.5, xc, opts)
+        h = g.history
+        on1 = h.case == "link1"
+        assert on1.sum() >= 1
+        assert np.all(h.theta2[on1] == 0.0)
+        assert np.all(h.theta1[on1] <= 0.0)
+        # the resultant passes the joint-2 torque test: zero moment about joint 2 needed
+        q1 = np.radians(30 + h.theta1[on1])
+        r1, r2 = torque_residuals(q1, q1, h.contact[on1, 0], h.contact[on1, 1],
+                                  np.radians(h.alpha[on1]), _raw(g, h.f_N[on1]),
+                                  _raw(g, h.f_T[on1]), np.zeros(on1.sum(), bool), 0.1, 1.0,
+                                  np.radians(30), 0.0)
+        assert np.max(np.abs(r1)) < 1e-9 and np.max(np.abs(r2)) < 1e-12
+
+
+def test_geometry_depends_only_on_stiffness_ratio():
+    soft = simulate(Finger(40, 45, 0.1, MU, k1=0.05), 0.5, 0.6)
+    stiff = simulate(Finger(40, 45, 0.1, MU, k1=2.0), 0.5, 0.6)
+    assert soft.outcome == stiff.outcome
+    assert np.allclose(soft.history.theta1, stiff.history.theta1, atol=1e-9)
+    assert np.allclose(soft.history.theta2, stiff.history.theta2, atol=1e-9)
+    assert soft.max_force == pytest.approx(stiff.max_force, rel=1e-9)
+    assert stiff.max_force_newtons == pytest.approx(40.0 * soft.max_force_newtons, rel=1e-9)
+    # and the normalised force is that of the default (k2 = 1) run
+    ref = simulate(Finger(40, 45, 0.1, MU), 0.5, 0.6)
+    assert ref.max_force == pytest.approx(soft.max_force, rel=1e-9)
+
+
+def test_stiffness_ratio_changes_the_deflection():
+    a = simulate(Finger(25, 45, 0.1, MU), 0.5, 0.6)
+    b = simulate(Finger(25, 45, 10.0, MU), 0.5, 0.6)
+    assert abs(a.history.theta1[-1] - b.history.theta1[-1]) > 1.0
+
+
+def test_scale_invariance():
+    small = simulate(Finger(25, 45, 0.1, MU), 0.5, 0.9)
+    big = simulate(Finger(25, 45, 0.1, MU, length=2.5), 1.25, 2.25)
+    assert small.outcome == big.outcome
+    assert big.y_end == pytest.approx(small.y_end, rel=1e-7)
+    assert big.max_force == pytest.approx(small.max_force, rel=1e-6)
+    assert np.allclose(big.history.contact[-1], small.history.contact[-1], atol=1e-7)
+    gs = grasp_range(Finger(40, 45, 0.1, MU), 0.5)
+    gb = grasp_range(Finger(40, 45, 0.1, MU, length=0.127), 0.5 * 0.127)
+    assert gs.x_c_max == gb.x_c_max
+    assert gb.mean_force == pytest.approx(gs.mean_force, rel=1e-6)
+
+
+def test_batch_equals_single_grasps():
+    p1, p2, k, r, xc = (np.array(c, dtype=float) for c in zip(*CASES, strict=True))
+    batch = simulate_batch(p1, p2, k, MU, r, xc)
+    for i, (a, b, kk, rr, x) in enumerate(CASES):
+        g = simulate(Finger(a, b, kk, MU), rr, x)
+        assert OUTCOMES[batch.outcome[i]] == g.outcome
+        assert batch.max_force[i] == pytest.approx(g.max_force, rel=1e-9, abs=1e-12)
+
+
+def test_enclosure_is_mirror_symmetric():
+    # contacts at alpha and the tip at alpha_T: > 180 deg iff alpha_1 < 90 < alpha_T
+    c = np.array([0.0])
+    for a1, at, expect in ((30, 120, True), (30, 80, False), (95, 150, False), (60, 91, True)):
+        tx, ty = np.sin(np.radians(at)), -np.cos(np.radians(at))
+        assert bool(encloses(np.radians([a1]), tx, ty, c, c)[0]) is expect
+
+
+def test_far_object_misses_the_finger():
+    f = Finger(25, 45, 0.1, MU)
+    g = simulate(f, 0.5, f.x_box + 0.5 + 0.01)
+    assert g.outcome == "no_contact" and not g.success
+
+
+def test_halving_the_tolerances_changes_nothing_material():
+    f = Finger(40, 45, 0.1, MU)
+    a = grasp_range(f, 0.5)
+    b = grasp_range(f, 0.5, options=Options(max_step=0.01, event_tol=5e-9))
+    assert a.x_c_max == b.x_c_max
+    assert np.array_equal(a.success, b.success)
+    ok = a.success
+    assert np.allclose(a.max_force[ok], b.max_force[ok], rtol=1e-4)
+
+
+@pytest.mark.parametrize(
+    "phi, r, expected",
+    [((25, 40), 0.1, 0.96), ((25, 40), 0.5, 0.81), ((25, 40), 0.9, 0.44),
+     ((25, 45), 0.1, 0.95), ((25, 45), 0.5, 0.79), ((25, 45), 0.9, 0.45),
+     ((40, 45), 0.5, 0.60)],
+)
+def test_grasp_range_matches_the_independent_reading(phi, r, expected):
+    """Values of the same reading computed independently (modelling notes, fixed steps)."""
+    assert grasp_range(Finger(*phi, 0.1, MU), r).x_c_max == pytest.approx(expected, abs=1e-9)
+
+
+def test_grasp_range_measures():
+    gr = grasp_range(Finger(25, 45, 0.1, MU), 0.5)
+    assert gr.x_c[0] == 0 and np.allclose(np.diff(gr.x_c), 0.01)
+    assert gr.x_c_max == gr.x_c[gr.success].max()
+    within = gr.success & (gr.x_c <= gr.x_c_max)
+    assert gr.mean_force == pytest.approx(gr.max_force[within].mean())
+    c = grasp_range(Finger(25, 45, 0.1, MU), 0.5, rule="contiguous")
+    assert c.x_c_max <= gr.x_c_max
