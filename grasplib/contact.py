@@ -35,6 +35,8 @@ __all__ = [
     "link1_gap",
     "elbow_branch",
     "link2_at_angle",
+    "two_point_state",
+    "link2_penetrates",
     "torque_residuals",
 ]
 
@@ -119,7 +121,7 @@ def link1_gap(q1, cx, cy, r, l):
     return np.where((t >= 0.0) & (t <= l), np.abs(d) - r, np.inf)
 
 
-def _link2_penetrates(q1, q2, cx, cy, r, l):
+def link2_penetrates(q1, q2, cx, cy, r, l):
     """True where the circle overlaps link 2 away from joint 2 (used during link-1 travel)."""
     j2x, j2y = l * np.cos(q1), l * np.sin(q1)
     dx, dy = cx - j2x, cy - j2y
@@ -411,7 +413,7 @@ def _eval_link1(p, y, aux, opts):
     if opts.link1 == "repeat":
         ev[wrap_test(q1, p.xc, cy, p.r, p.l, "tip")] = E_WRAP_OK
     ev[a1 > p.l] = E_TO_L2
-    ev[_link2_penetrates(q1, q2, p.xc, cy, p.r, p.l) & (a1 <= p.l)] = E_TWO_POINT
+    ev[link2_penetrates(q1, q2, p.xc, cy, p.r, p.l) & (a1 <= p.l)] = E_TWO_POINT
     ev[q1 < 0.0] = E_LIMIT
     ev[th1 > 0.0] = E_SEPARATE
     px, py = a1 * np.cos(q1), a1 * np.sin(q1)
@@ -504,6 +506,53 @@ def solve_tip_slide_from_rest(p, y, alpha0, sigma, eq5="derived", maxit=60):
     ok = conv & (gamma >= -1e-12) & (gamma <= np.pi)
     ok &= _tip_slide_valid(p, y, al, sigma, q1, q2, fn)
     return al, ok
+
+
+def two_point_state(p, y, second, q2_prev, sigma=1.0):
+    """Equilibrium with two contacts: link 1 and link 2 (``second='link2'``) or the tip.
+
+    Used to continue the travel after two-point contact. Link 1 stays tangent to the circle
+    (closed form); link 2 is tangent to it, or its tip lies on it (branch nearest
+    ``q2_prev``). The two normal forces follow from the two torque balances, with kinetic
+    friction at both contacts (along link 2 towards joint 2; at a sliding tip with slip
+    direction ``sigma``). Returns ``(q1, q2, fN1, fN2, ok)``; ``ok`` is False where the
+    geometry has no solution (contact beyond a link's end, joint 2 inside the circle).
+    """
+    cy = p.y0 - y
+    rc = np.hypot(p.xc, cy)
+    with np.errstate(invalid="ignore"):
+        q1 = np.arccos(p.r / rc) - np.arctan2(p.xc, cy)
+        a1 = np.sqrt(rc * rc - p.r * p.r)
+    th1 = q1 - p.phi1
+    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
+    dx, dy = p.xc - j2x, cy - j2y
+    dist = np.hypot(dx, dy)
+    beta = np.arctan2(dy, dx)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if second == "link2":
+            q2 = beta - np.arcsin(p.r / dist)
+            s = np.sqrt(dist * dist - p.r * p.r)
+            gamma = _wrap(q2 - q1)
+            th2 = gamma - p.phi2
+            fN2 = -p.k2 * th2 / s
+            lever2 = fN2 * (p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma))
+            ok = (s <= p.l) & (s >= 0.0)
+        else:
+            half = np.arccos((p.l * p.l + dist * dist - p.r * p.r) / (2.0 * p.l * dist))
+            cand = np.stack([beta - half, beta + half])
+            pick = np.argmin(np.abs(_wrap(cand - q2_prev)), axis=0)
+            q2 = np.where(pick == 0, cand[0], cand[1])
+            tx, ty = j2x + p.l * np.cos(q2), j2y + p.l * np.sin(q2)
+            alpha = _contact_angle(tx, ty, p.xc, cy)
+            psi, rho = np.arctan2(ty, tx), np.hypot(tx, ty)
+            th2 = _wrap(q2 - q1) - p.phi2
+            a2 = np.cos(q2 - alpha) - sigma * p.mu * np.sin(q2 - alpha)
+            fN2 = -p.k2 * th2 / (p.l * a2)
+            lever2 = rho * fN2 * (np.cos(psi - alpha) - sigma * p.mu * np.sin(psi - alpha))
+            ok = np.isfinite(q2)
+        fN1 = -(p.k1 * th1 + lever2) / a1
+    ok &= np.isfinite(fN1) & np.isfinite(fN2) & (a1 <= p.l)
+    return q1, q2, fN1, fN2, ok
 
 
 def torque_residuals(q1, q2, px, py, alpha, fN, fT, on_link2, k1, k2, phi1, phi2, l=1.0):

@@ -38,6 +38,8 @@ __all__ = [
     "BatchResult",
     "simulate",
     "simulate_batch",
+    "ContinuedTravel",
+    "continue_travel",
 ]
 
 #: Why a grasp ended (index = code in :class:`BatchResult`).
@@ -711,3 +713,85 @@ def simulate(finger: Finger, r: float, x_c: float, options: Options | None = Non
         history=res.history[0],
         options=opts,
     )
+
+
+@dataclass
+class ContinuedTravel:
+    """The robot keeps advancing after two-point contact (see :func:`continue_travel`).
+
+    Arrays over the extra travel ``y`` (link lengths, from first contact): deflections in
+    degrees, the two normal forces ``f_N1`` (link 1) and ``f_N2`` (link 2 or tip) as
+    ``f l / k_T`` (``f_N2 = 0`` while link 2 is clear of the object), and whether the contacts
+    still enclose more than 180 degrees. ``ended_by`` says what stopped it: ``'distance'``
+    (all of it travelled), ``'enclosure_lost'``, ``'link1_lifts'``, ``'deflection_limit'`` or
+    ``'geometry'`` (a contact left the end of its link, or the second contact lost its
+    equilibrium).
+    """
+
+    y: np.ndarray
+    theta1: np.ndarray
+    theta2: np.ndarray
+    f_N1: np.ndarray
+    f_N2: np.ndarray
+    enclosed: np.ndarray
+    ended_by: str
+
+    @property
+    def survives(self) -> bool:
+        """True if the grasp stayed enveloping over the whole requested distance."""
+        return self.ended_by == "distance"
+
+
+def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTravel:
+    """Keep advancing a grasp that ended in two-point contact.
+
+    The paper reports that travelling on for a while after two-point contact seldom loses the
+    enveloping grasp. Here link 1 stays tangent to the object; link 2 rests at its spring
+    angle unless that would overlap the object, in which case it is in contact too (tangent,
+    or with its tip on the object) and both normal forces follow from the torque balances.
+    The travel is sampled at ``n`` points up to ``distance`` (link lengths) further and stops
+    early if link 1 would need a pulling force, reaches the deflection limit or the end of
+    its length, or the contacts stop enclosing the object (same test as at two-point
+    contact, with the tip of link 2).
+    """
+    distance = check_positive("distance", distance)
+    if grasp.outcome not in ("enveloping", "not_enveloping"):
+        raise ValueError(f"grasp must end in two-point contact, its outcome is {grasp.outcome!r}")
+    f = grasp.finger
+    h = grasp.history
+    r, xc = grasp.r / f.length, grasp.x_c / f.length
+    y0 = h.center_y[-1] + h.y[-1]
+    k1, k2 = f.k_ratio, 1.0
+    p = C.Params(*(np.full(n, v, dtype=float) for v in (
+        np.radians(f.phi1), np.radians(f.phi2), k1, k2, f.mu, r, xc, 1.0, y0)))
+    y = h.y[-1] + np.linspace(0.0, distance, n)
+    cy = y0 - y
+    # link 1 alone, link 2 at its rest angle
+    ev = C.evaluate(C.L1, p, y, {"u": np.zeros(n)}, Options(link1="actuate_once"))
+    q1, q2, fn1 = ev.q1, ev.q2, ev.fN
+    fn2 = np.zeros(n)
+    ok = ev.ok & ~(ev.event == C.E_TO_L2)
+    touch = C.link2_penetrates(q1, q2, xc, cy, r, 1.0)
+    j2x, j2y = np.cos(q1), np.sin(q1)
+    foot = (xc - j2x) * np.cos(q2) + (cy - j2y) * np.sin(q2)
+    for second, where in (("link2", touch & (foot < 1.0)), ("tip", touch & (foot >= 1.0))):
+        if where.any():
+            a, b, c, d, e = C.two_point_state(p.take(where), y[where], second, q2[where])
+            q2[where], fn1[where], fn2[where] = b, c, d
+            ok[where] &= e & (d >= -1e-12)
+    _, _, tx, ty = forward_kinematics(q1, q2)
+    enclosed = C.encloses(q1, tx, ty, xc, cy)
+    stops = [("geometry", ~ok), ("link1_lifts", fn1 < -1e-12),
+             ("deflection_limit", q1 < 0.0), ("enclosure_lost", ~enclosed)]
+    end, ended_by = n, "distance"
+    for name, bad in stops:
+        if bad[1:].any():
+            i = int(np.argmax(bad[1:])) + 1
+            if i < end:
+                end, ended_by = i, name
+    kt = k1 * k2 / (k1 + k2)
+    sl = slice(0, max(end, 1))
+    return ContinuedTravel(
+        y=y[sl], theta1=np.degrees(q1[sl]) - f.phi1,
+        theta2=np.degrees(C._wrap(q2[sl] - q1[sl])) - f.phi2,
+        f_N1=fn1[sl] / kt, f_N2=fn2[sl] / kt, enclosed=enclosed[sl], ended_by=ended_by)

@@ -237,3 +237,19 @@ def test_grasp_range_measures():
     assert gr.mean_force == pytest.approx(gr.max_force[within].mean())
     c = grasp_range(Finger(25, 45, 0.1, MU), 0.5, rule="contiguous")
     assert c.x_c_max <= gr.x_c_max
+
+
+def test_continued_travel_starts_where_the_grasp_stopped():
+    from grasplib.simulate import continue_travel
+
+    g = simulate(Finger(40, 45, 0.1, MU), 0.5, 0.6)
+    assert g.outcome == "enveloping"
+    c = continue_travel(g, 0.2, n=200)
+    assert c.theta1[0] == pytest.approx(g.theta1, abs=1e-5)
+    assert c.theta2[0] == pytest.approx(g.theta2, abs=1e-5)
+    assert c.f_N2[0] == pytest.approx(g.history.f_N[-1], rel=1e-3)
+    assert c.f_N1[0] == pytest.approx(0.0, abs=1e-4)  # link 1 only just touches
+    assert np.all(np.diff(c.theta1) <= 1e-12)  # link 1 keeps opening
+    assert np.all(c.f_N1 >= 0) and np.all(c.f_N2 >= 0) and c.enclosed.all()
+    with pytest.raises(ValueError, match="two-point"):
+        continue_travel(simulate(Finger(25, 45, 0.1, MU), 0.5, 0.3), 0.1)
