@@ -75,8 +75,11 @@ class Params:
     y0: np.ndarray
 
     def take(self, idx) -> Params:
-        """The sub-batch ``idx``."""
-        return Params(**{f.name: getattr(self, f.name)[idx] for f in fields(self)})
+        """The sub-batch ``idx`` (integer indices or a boolean mask)."""
+        return Params(*(getattr(self, name)[idx] for name in _PARAM_FIELDS))
+
+
+_PARAM_FIELDS = tuple(f.name for f in fields(Params))
 
 
 @dataclass
@@ -94,6 +97,7 @@ class Eval:
     fT: np.ndarray
     fR: np.ndarray
     event: np.ndarray
+    branch: np.ndarray
 
 
 def _wrap(a):
@@ -172,43 +176,50 @@ def wrap_test(q1, cx, cy, r, l, point="tip"):
 
 # -- residuals and Newton -------------------------------------------------------------------
 
-def _newton(res, u0, tol=1e-13, maxit=30, du_max=0.25, backtracks=6):
+def _newton(fun, p, y, extra, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4):
     """Vectorised scalar Newton iteration with a forward-difference slope and backtracking.
 
-    ``res(u, idx)`` returns the residuals of the sub-batch ``idx`` (NaN where ``u`` is outside
-    the domain of the case's geometry). A step whose residual is not finite, or larger than
-    the current one, is halved up to ``backtracks`` times. Returns ``(u, ok)``.
+    ``fun(u, p, y, extra)`` returns the residuals for a sub-batch (``p`` a :class:`Params`,
+    ``y`` the travel, ``extra`` the case's branch or slip-direction array); it is NaN where
+    ``u`` leaves the domain of the case's geometry. A step whose residual is not finite, or
+    clearly larger than the current one, is halved up to ``backtracks`` times. Converged
+    entries leave the working set, so late iterations are cheap. Returns ``(u, ok)``.
     """
     u = np.array(u0, dtype=float)
     ok = np.zeros(u.shape, dtype=bool)
     live = np.arange(u.size)
-    f = res(u, live)
+    f = fun(u, p, y, extra)
     eps = 1e-7
     for _ in range(maxit):
         conv = np.abs(f) < tol
         ok[live[conv]] = True
         keep = ~conv & np.isfinite(f)
-        live, f = live[keep], f[keep]
+        if not keep.all():
+            live, f, p, y, extra = live[keep], f[keep], p.take(keep), y[keep], extra[keep]
         if live.size == 0:
             break
         ul = u[live]
-        df = res(ul + eps, live) - f
+        df = fun(ul + eps, p, y, extra) - f
         back = ~np.isfinite(df)  # the forward point left the case's domain
         if back.any():
-            df[back] = f[back] - res(ul[back] - eps, live[back])
+            df[back] = f[back] - fun(ul[back] - eps, p.take(back), y[back], extra[back])
         step = np.clip(-f * eps / df, -du_max, du_max)
-        # at round-off level: a steep residual cannot get below tol, but the step vanishes
-        flat = (np.abs(step) <= 1e-14 * np.maximum(1.0, np.abs(ul))) & (np.abs(f) < 1e-10)
+        # at round-off level a steep residual cannot get below tol, but the step vanishes
+        flat = (np.abs(step) <= 1e-12 * np.maximum(1.0, np.abs(ul))) & (np.abs(f) < 1e-10)
         ok[live[flat]] = True
         keep = np.isfinite(step) & ~flat
-        live, f, ul, step = live[keep], f[keep], ul[keep], step[keep]
-        fn = res(ul + step, live)
+        if not keep.all():
+            live, f, p, y, extra = live[keep], f[keep], p.take(keep), y[keep], extra[keep]
+            ul, step = ul[keep], step[keep]
+        if live.size == 0:
+            break
+        fn = fun(ul + step, p, y, extra)
         for _ in range(backtracks):
-            bad = ~(np.abs(fn) <= np.abs(f))
+            bad = ~(np.abs(fn) <= 2.0 * np.abs(f) + 1e-12)
             if not bad.any():
                 break
             step[bad] *= 0.5
-            fn[bad] = res(ul[bad] + step[bad], live[bad])
+            fn[bad] = fun(ul[bad] + step[bad], p.take(bad), y[bad], extra[bad])
         u[live] = ul + step
         f = fn
     if live.size:
@@ -323,7 +334,7 @@ def _eval_tip_stick(p, y, aux, opts):
     ev[slip] = E_SLIP
     ev[pull] = E_PULL
     fR = np.hypot(fN, fT)
-    return Eval(ok, aux["u"], q1, q2, px, py, alpha, fN, fT, fR, ev)
+    return Eval(ok, aux["u"], q1, q2, px, py, alpha, fN, fT, fR, ev, aux["sigma"])
 
 
 def _tip_slide_events(p, y, q1, q2, alpha, fN):
@@ -342,26 +353,45 @@ def _eval_tip_slide(p, y, aux, opts):
     sigma = aux["sigma"]
     eq5 = opts.eq5
 
-    def res(u, idx):
-        return _tip_slide_state(p.take(idx), y[idx], u, sigma[idx], eq5)[-1]
+    def res(u, pp, yy, ss):
+        return _tip_slide_state(pp, yy, u, ss, eq5)[-1]
 
-    alpha, ok = _newton(res, aux["u"])
+    alpha, ok = _newton(res, p, y, sigma, aux["u"])
     px, py, q1, q2, th1, th2, rho, a1, a2, _ = _tip_slide_state(p, y, alpha, sigma, eq5)
     fN = -(p.k1 * th1 * rho * a1 + p.k2 * th2 * p.l * a2) / ((rho * a1) ** 2 + (p.l * a2) ** 2)
     ok &= np.isfinite(fN) & np.isfinite(q1)
     fT = sigma * p.mu * fN
     ev = _tip_slide_events(p, y, q1, q2, alpha, fN)
-    return Eval(ok, alpha, q1, q2, px, py, alpha, fN, fT, np.abs(fN) * np.hypot(1.0, p.mu), ev)
+    fR = np.abs(fN) * np.hypot(1.0, p.mu)
+    return Eval(ok, alpha, q1, q2, px, py, alpha, fN, fT, fR, ev, sigma)
 
 
 def _eval_link2(p, y, aux, opts):
-    branch = aux["sigma"]
-
-    def res(u, idx):
-        return _link2_state(p.take(idx), y[idx], u, branch[idx])[-1]
-
-    s, ok = _newton(res, aux["u"])
-    j2x, j2y, q1, q2, fN, _ = _link2_state(p, y, s, branch)
+    """Link-2 contact. Near joint 2 (``s < 0.05 l``) the unknown is the contact position
+    ``s`` with elbow branch ``aux['sigma'] = +-1``; elsewhere it is ``q1`` (``sigma = 0``).
+    Each form is regular where the other is singular (``s -> 0``, resp. joint 2 on the line
+    from the base to the object centre)."""
+    sig = aux["sigma"]
+    n = y.size
+    s, q1, q2, fN = (np.full(n, np.nan) for _ in range(4))
+    ok = np.zeros(n, dtype=bool)
+    by_s = sig != 0.0
+    if by_s.any():
+        ps, ys, bs = p.take(by_s), y[by_s], sig[by_s]
+        si, oks = _newton(lambda u, pp, yy, bb: _link2_state(pp, yy, u, bb)[-1],
+                          ps, ys, bs, aux["u"][by_s])
+        _, _, q1[by_s], q2[by_s], fN[by_s], _ = _link2_state(ps, ys, si, bs)
+        s[by_s], ok[by_s] = si, oks
+    by_q = ~by_s
+    if by_q.any():
+        pq, yq = p.take(by_q), y[by_q]
+        qi, okq = _newton(lambda u, pp, yy, _: link2_at_angle(pp, yy, u)[2],
+                          pq, yq, sig[by_q], aux["u"][by_q])
+        si, q2[by_q], _ = link2_at_angle(pq, yq, qi)
+        th2 = _wrap(q2[by_q] - qi) - pq.phi2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            fN[by_q] = -pq.k2 * th2 / si
+        s[by_q], q1[by_q], ok[by_q] = si, qi, okq
     ok &= np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
     cy = p.y0 - y
     ev = np.zeros(y.shape, dtype=np.int8)
@@ -370,9 +400,13 @@ def _eval_link2(p, y, aux, opts):
     ev[s < 0.0] = E_TO_J2
     ev[q1 < 0.0] = E_LIMIT
     ev[fN < 0.0] = E_SEPARATE
+    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
     px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
-    return Eval(ok, s, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev)
+    near = s < 0.05 * p.l
+    branch = np.where(near, elbow_branch(q1, p.xc, cy), 0.0)
+    u = np.where(near, s, q1)
+    return Eval(ok, u, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev, branch)
 
 
 def _eval_joint2(p, y, aux, opts):
@@ -393,7 +427,7 @@ def _eval_joint2(p, y, aux, opts):
     ev[q1 < 0.0] = E_LIMIT
     ev[fN < 0.0] = E_SEPARATE
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
-    return Eval(ok, aux["u"], q1, q2, j2x, j2y, alpha, fN, p.mu * fN, fR, ev)
+    return Eval(ok, aux["u"], q1, q2, j2x, j2y, alpha, fN, p.mu * fN, fR, ev, aux["sigma"])
 
 
 def _eval_link1(p, y, aux, opts):
@@ -417,7 +451,7 @@ def _eval_link1(p, y, aux, opts):
     ev[q1 < 0.0] = E_LIMIT
     ev[th1 > 0.0] = E_SEPARATE
     px, py = a1 * np.cos(q1), a1 * np.sin(q1)
-    return Eval(ok, aux["u"], q1, q2, px, py, q1, fN, p.mu * fN, fR, ev)
+    return Eval(ok, aux["u"], q1, q2, px, py, q1, fN, p.mu * fN, fR, ev, aux["sigma"])
 
 
 _EVALUATORS = (_eval_tip_stick, _eval_tip_slide, _eval_link2, _eval_joint2, _eval_link1)

@@ -213,6 +213,7 @@ class _Engine:
     h0 = 1e-3
     max_iter = 200_000
     max_events = 60
+    max_stalls = 40
 
     def __init__(self, p: C.Params, opts: Options, record: bool):
         self.p, self.opts, self.record = p, opts, record
@@ -231,6 +232,7 @@ class _Engine:
         self.first = np.zeros(n, dtype=np.int8)
         self.steps = np.zeros(n, dtype=np.int64)
         self.events = np.zeros(n, dtype=np.int64)
+        self.stalls = np.zeros(n, dtype=np.int64)
         self.rows: list = []
 
     # -- bookkeeping -----------------------------------------------------------------------
@@ -252,6 +254,7 @@ class _Engine:
         sel = idx[mask]
         self.y[sel] = y[mask]
         self.aux["u"][sel] = ev.u[mask]
+        self.aux["sigma"][sel] = ev.branch[mask]
         self.q1[sel], self.q2[sel] = ev.q1[mask], ev.q2[mask]
         self.fmax[sel] = np.maximum(self.fmax[sel], ev.fR[mask])
         self.steps[sel] += 1
@@ -407,8 +410,6 @@ class _Engine:
         if m.any():
             self._separate(idx[m], y[m])
 
-        chatter = idx[(self.events[idx] > self.max_events) & (self.outcome[idx] == O_RUNNING)]
-        self._finish(chatter, O_SOLVER_FAILURE)
 
     def _to_tip_slide(self, idx, alpha, sigma):
         self.case[idx] = C.TK
@@ -566,9 +567,18 @@ class _Engine:
         good = ev.ok & ~trig
         step, bracket, firing = mode == _MODE_STEP, mode == _MODE_BRACKET, mode == _MODE_FIRE
 
+        # near a fold the solvable steps shrink without end: many accepted steps in a row with
+        # negligible progress mean the branch ends here
+        small = good & (ytry - y < 1e-6 * self.p.l[idx])
+        self.stalls[idx[small]] += 1
+        self.stalls[idx[good & ~small]] = 0
+        fold = small & (self.stalls[idx] >= self.max_stalls)
         self._accept(idx, ytry, ev, good)
         self.h[idx[step & good]] = np.minimum(2.0 * self.h[idx[step & good]], hmax[step & good])
+        # a bracket closed on a point that is fine when reached from nearby: the long step
+        # had jumped to another solution branch, so shorten the steps
         self.mode[idx[firing & good]] = _MODE_STEP
+        self.h[idx[firing & good]] *= 0.125
 
         # an event, or no equilibrium found (a fold, or a step too long for Newton): bisect
         start = step & (trig | ~ev.ok)
@@ -581,10 +591,12 @@ class _Engine:
         fire = firing & ev.ok & trig
         if fire.any():
             self.fire(idx[fire], ytry[fire], _take_eval(ev, fire))
-        dead = firing & ~ev.ok
+        dead = (firing & ~ev.ok) | fold
         if dead.any():
             self.branch_end(idx[dead])
-        stuck = idx[self.steps[idx] + self.events[idx] > self.max_iter // 4]
+        # chattering between states, or a grasp that cannot make progress
+        stuck = idx[(self.events[idx] > self.max_events)
+                    | (self.steps[idx] > self.max_iter // 4)]
         self._finish(stuck[self.outcome[stuck] == O_RUNNING], O_SOLVER_FAILURE)
 
     def result(self) -> BatchResult:
@@ -767,7 +779,7 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
     y = h.y[-1] + np.linspace(0.0, distance, n)
     cy = y0 - y
     # link 1 alone, link 2 at its rest angle
-    ev = C.evaluate(C.L1, p, y, {"u": np.zeros(n)}, Options(link1="actuate_once"))
+    ev = C.evaluate(C.L1, p, y, {"u": np.zeros(n), "sigma": np.zeros(n)}, Options())
     q1, q2, fn1 = ev.q1, ev.q2, ev.fN
     fn2 = np.zeros(n)
     ok = ev.ok & ~(ev.event == C.E_TO_L2)
