@@ -10,7 +10,7 @@ environments: grasper compliance and configuration optimization*.
 
 from .geometry import Finger
 from .simulate import OUTCOMES, BatchResult, Grasp, History, Options, simulate, simulate_batch
-from .sweep import GraspRange, grasp_range
+from .sweep import GraspRange, Sweep, grasp_range, load_sweep, sweep_length, sweep_width
 
 __version__ = "0.1.0"
 
@@ -22,6 +22,10 @@ __all__ = [
     "grasp_range",
     "Grasp",
     "GraspRange",
+    "Sweep",
+    "sweep_length",
+    "sweep_width",
+    "load_sweep",
     "History",
     "BatchResult",
     "OUTCOMES",

@@ -32,6 +32,35 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from .sweep import default_path, sweep_length, sweep_width
+
+    if args.step_deg <= 0 or args.step_deg > 90:
+        raise ValueError(f"--step-deg must be in (0, 90], got {args.step_deg}")
+    if args.aspect_step <= 0:
+        raise ValueError(f"--aspect-step must be positive, got {args.aspect_step}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ValueError(f"--jobs must be at least 1, got {args.jobs}")
+    angles = np.round(np.arange(0.0, 90.0 + 1e-9, args.step_deg), 10)
+    out = args.out or default_path(args.kind)
+    common = {"phi1": angles, "mu": args.mu, "jobs": args.jobs,
+              "progress": not args.no_progress, "out": out}
+    if args.kind == "length":
+        sweep = sweep_length(phi2=angles, **common)
+    else:
+        aspect = np.round(np.arange(0.5, 3.0 + 1e-9, args.aspect_step), 10)
+        sweep = sweep_width(aspect=aspect, **common)
+    t = sweep.meta["timing"]
+    fails = int(sweep.data["n_solver_failures"].sum())
+    n_cfg = int((sweep.data["n_x"] > 0).sum())
+    print(f"{args.kind} sweep: {n_cfg} grasp ranges, {t['n_grasps']:,} grasps, "
+          f"{fails} solver failures, {t['wall_seconds']:.1f} s wall "
+          f"({t['chunk_seconds_total']:.1f} s in chunks, {t['executor']}) -> {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (subcommands ``tables``, ``grasp`` and those added by studies)."""
     parser = argparse.ArgumentParser(
@@ -54,6 +83,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--k-ratio", type=float, default=0.1, help="k1/k2 (default 0.1)")
     p.add_argument("--mu", type=float, default=2.0, help="friction coefficient (default 2)")
     p.set_defaults(func=_cmd_grasp)
+
+    p = sub.add_parser("sweep", help="design-space sweeps of Figs 5-8 (cached in data/)",
+                       description="Compute a parameter study in resumable chunks on all cores "
+                       "and save it as a compressed npz (default data/sweep_<kind>.npz). "
+                       "An interrupted run resumes from <out>.partial/.")
+    p.add_argument("kind", choices=["length", "width"],
+                   help="link-length (Figs 5, 6) or grasper-width (Figs 7, 8) parameterisation")
+    p.add_argument("--step-deg", type=float, default=5.0,
+                   help="grid step of phi1 (and phi2) in degrees (default 5)")
+    p.add_argument("--aspect-step", type=float, default=0.125,
+                   help="grid step of y_box/x_box for the width sweep (default 0.125)")
+    p.add_argument("--mu", type=float, default=2.0, help="friction coefficient (default 2)")
+    p.add_argument("--jobs", type=int, default=None,
+                   help="worker processes (default: all cores; 1 = no pool)")
+    p.add_argument("--out", default=None, help="output .npz (default data/sweep_<kind>.npz)")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    p.set_defaults(func=_cmd_sweep)
     return parser
 
 
@@ -65,6 +111,10 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("\ninterrupted; finished sweep chunks are kept, rerun the same command to resume",
+              file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

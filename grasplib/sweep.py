@@ -2,15 +2,40 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import hashlib
+import inspect
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 
-from ._checks import check_positive
+from ._checks import check_array_range, check_positive
 from .geometry import CONTACT_KINDS, Finger
-from .simulate import OUTCOMES, Options, simulate_batch
+from .simulate import O_SOLVER_FAILURE, OUTCOMES, SUCCESS_OUTCOMES, Options, simulate_batch
 
-__all__ = ["GraspRange", "grasp_range", "range_measures"]
+__all__ = [
+    "GraspRange",
+    "grasp_range",
+    "range_measures",
+    "Sweep",
+    "StaleSweepError",
+    "sweep_length",
+    "sweep_width",
+    "load_sweep",
+    "save_sweep",
+    "read_sweep",
+    "default_path",
+    "source_hash",
+    "SWEEP_KINDS",
+]
 
 
 def range_measures(x_c, success, max_force, rule="largest"):
@@ -95,3 +120,655 @@ def grasp_range(finger: Finger, r: float, dx: float = 0.01, normalise: str = "l"
         first_contact=np.array(CONTACT_KINDS, dtype=object)[res.first_contact],
         x_c_max=float(x_max), mean_force=float(mean),
     )
+
+
+# -- design-space sweeps (Figs 5-8) -----------------------------------------------------------
+#
+# A sweep is a grid of configurations (k_ratio, r, phi1, phi2 or aspect), each simulated at the
+# object positions x_c = 0, dx, 2 dx, ... <= x_box + r exactly as :func:`grasp_range` does. The
+# work is split into chunks (one phi1 value and one k_ratio value each, all radii and all values
+# of the second angle axis: one big :func:`simulate_batch` call per chunk), run on an executor and,
+# when an output file is given, saved chunk by chunk so that an interrupted run resumes.
+
+SWEEP_KINDS = ("length", "width")
+FORMAT_VERSION = 1
+DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+_SOURCE_FILES = ("geometry.py", "contact.py", "simulate.py")
+_CODE_FILL = -1
+_PER_X = ("outcome", "first_contact", "max_force")
+_PER_CONFIG = ("x_c_max", "mean_force", "n_success", "n_solver_failures", "n_x")
+_GEOMETRY = ("phi2", "length", "x_box", "y_box", "valid")
+_PHI_GRID = tuple(float(v) for v in np.arange(0, 91, 5))  # degrees
+_ASPECT_GRID = tuple(float(v) for v in np.arange(0.5, 3.0001, 0.125))  # y_box / x_box
+
+
+class StaleSweepError(RuntimeError):
+    """A cached sweep is missing or was made with other inputs (grid, mu, options, source)."""
+
+
+@dataclass
+class Sweep:
+    """Labelled result of :func:`sweep_length` or :func:`sweep_width`.
+
+    Attributes
+    ----------
+    axes : dict of str to ndarray
+        Coordinates: ``k_ratio`` (k1/k2), ``r`` (object radius in units of ``L``), ``phi1``
+        (deg), then ``phi2`` (deg, length sweep) or ``aspect`` (``y_box / x_box``, width sweep),
+        and ``x_c`` (object offset in units of ``L``, ``0, dx, 2 dx, ...``). ``L`` is the link
+        length ``l`` (length sweep) or the rest width ``x_box`` (width sweep).
+    data : dict of str to ndarray
+        Arrays labelled by ``meta['dims'][name]`` (a list of axis names):
+
+        * per configuration ``(k_ratio, r, phi1, second)``: ``x_c_max`` (largest successful
+          ``x_c / L``, 0 if none), ``mean_force`` (mean peak ``f_R L / k_T`` over the successes
+          up to ``x_c_max``, NaN if none), ``n_success``, ``n_solver_failures`` (grasps whose
+          equilibrium could not be followed: counted, never hidden), ``n_x`` (positions
+          simulated, 0 for unrealisable cells);
+        * per position ``(k_ratio, r, phi1, second, x_c)``: ``outcome`` (int8 code into
+          :data:`grasplib.OUTCOMES`), ``first_contact`` (int8 code into
+          :data:`grasplib.geometry.CONTACT_KINDS`), ``max_force`` (float32 peak ``f_R L / k_T``);
+          positions beyond ``x_box + r`` are padding: code -1, force NaN;
+        * geometry ``(phi1, second)``: ``phi2`` (deg), ``length`` (link length / ``L``), ``x_box``
+          and ``y_box`` (rest bounding box / ``L``), ``valid`` (False where the width
+          parameterisation needs ``phi2`` outside [0, 90] deg: those cells hold NaN / -1).
+    meta : dict
+        ``inputs`` (everything the numbers depend on, compared by :func:`load_sweep`), ``dims``,
+        ``timing`` and, after :meth:`sel`, ``selection``.
+    """
+
+    axes: dict[str, np.ndarray]
+    data: dict[str, np.ndarray]
+    meta: dict
+
+    @property
+    def kind(self) -> str:
+        """``'length'`` or ``'width'``."""
+        return self.meta["inputs"]["kind"]
+
+    def dims(self, name: str) -> list[str]:
+        """Axis names of ``data[name]``."""
+        return list(self.meta["dims"][name])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.data[name]
+
+    def sel(self, **coords: float) -> Sweep:
+        """Select one value along some axes (matched with ``np.isclose``); those axes are dropped.
+
+        >>> panel = sweep.sel(k_ratio=0.1, r=0.5)   # doctest: +SKIP
+        """
+        index = {}
+        for axis, value in coords.items():
+            if axis not in self.axes:
+                raise KeyError(f"no axis {axis!r}; axes are {list(self.axes)}")
+            hit = np.nonzero(np.isclose(self.axes[axis], value, rtol=0.0, atol=1e-9))[0]
+            if hit.size == 0:
+                raise KeyError(f"{axis} = {value} is not on the grid {self.axes[axis].tolist()}")
+            index[axis] = int(hit[0])
+        data, dims = {}, {}
+        for name, arr in self.data.items():
+            names = self.dims(name)
+            take = tuple(index.get(a, slice(None)) for a in names)
+            data[name] = arr[take]
+            dims[name] = [a for a in names if a not in index]
+        meta = dict(self.meta, dims=dims,
+                    selection={**self.meta.get("selection", {}),
+                               **{a: float(self.axes[a][i]) for a, i in index.items()}})
+        axes = {a: v for a, v in self.axes.items() if a not in index}
+        return Sweep(axes, data, meta)
+
+    def panel(self, k_ratio: float, r: float) -> Sweep:
+        """One plot of Figs 5-8: the ``(phi1, second)`` maps for one stiffness ratio and radius."""
+        return self.sel(k_ratio=k_ratio, r=r)
+
+    def measures(self, rule: str = "largest") -> tuple[np.ndarray, np.ndarray]:
+        """``(x_c_max, mean_force)`` recomputed from the per-position data with another ``rule``.
+
+        Forces are stored as float32, so means agree with ``data['mean_force']`` to ~1e-7
+        relative. Unrealisable cells give NaN.
+        """
+        code = self.data["outcome"]
+        success = np.isin(code, [OUTCOMES.index(o) for o in SUCCESS_OUTCOMES])
+        force = np.nan_to_num(self.data["max_force"].astype(float))
+        x_max, mean = range_measures(self.axes["x_c"], success, force, rule)
+        valid = self.data["n_x"] > 0
+        return np.where(valid, x_max, np.nan), np.where(valid, mean, np.nan)
+
+
+@dataclass(frozen=True)
+class _Chunk:
+    """One unit of work: one ``phi1`` and one ``k_ratio``, all radii and second-axis values."""
+
+    kind: str
+    i_k: int
+    i_phi1: int
+    k_ratio: float
+    phi1: float
+    r: tuple[float, ...]
+    second: tuple[float, ...]
+    mu: float
+    dx: float
+    n_x: int
+    options: Options
+
+    def spec(self) -> dict:
+        """JSON-ready description (hashed into the chunk's file name)."""
+        return {"kind": self.kind, "i_k": self.i_k, "i_phi1": self.i_phi1,
+                "k_ratio": self.k_ratio, "phi1": self.phi1, "r": list(self.r),
+                "second": list(self.second), "n_x": self.n_x}
+
+
+def _finger(kind: str, phi1: float, second: float, k_ratio: float, mu: float) -> Finger | None:
+    """The design of one cell (``None`` if the width cell needs ``phi2`` outside [0, 90])."""
+    if kind == "length":
+        return Finger(phi1, second, k_ratio, mu)
+    try:
+        return Finger.from_width(phi1, second, k_ratio, mu)
+    except ValueError:
+        return None
+
+
+def _unit(kind: str, finger: Finger) -> float:
+    """Normalising length ``L`` in the finger's unit (``l`` or ``x_box``)."""
+    return finger.length if kind == "length" else finger.x_box
+
+
+def _n_positions(finger: Finger, r_abs: float, unit: float, dx: float) -> int:
+    """Number of offsets ``x_c = 0, dx, ... <= x_box + r`` (as in :func:`grasp_range`)."""
+    return max(int(np.floor((finger.x_box + r_abs) / unit / dx + 1e-9)) + 1, 1)
+
+
+def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
+    """Simulate every grasp of a chunk in one :func:`simulate_batch` call.
+
+    Returns the per-position and per-configuration arrays of shape ``(n_r, n_second[, n_x])``
+    plus ``seconds`` (compute time) and ``n_grasps``. Runs in worker processes: pure function.
+    """
+    t0 = time.perf_counter()
+    shape = (len(chunk.r), len(chunk.second))
+    cells = []  # (i_r, i_s, finger, r_abs, unit, n)
+    for i_r, rn in enumerate(chunk.r):
+        for i_s, s in enumerate(chunk.second):
+            f = _finger(chunk.kind, chunk.phi1, s, chunk.k_ratio, chunk.mu)
+            if f is not None:
+                unit = _unit(chunk.kind, f)
+                r_abs = rn * (1.0 if chunk.kind == "length" else f.x_box)
+                cells.append((i_r, i_s, f, r_abs, unit, _n_positions(f, r_abs, unit, chunk.dx)))
+    out = _empty_chunk(shape, chunk.n_x)
+    n_total = sum(c[5] for c in cells)
+    if cells:
+        xn = np.round(np.arange(chunk.n_x) * chunk.dx, 10)
+        def column(values):
+            return np.concatenate([np.full(c[5], v) for c, v in zip(cells, values, strict=True)])
+
+        phi2 = column([c[2].phi2 for c in cells])
+        r_abs = column([c[3] for c in cells])
+        length = column([c[2].length for c in cells])
+        unit = column([c[4] for c in cells])
+        x_c = np.concatenate([xn[:c[5]] * c[4] for c in cells])
+        res = simulate_batch(chunk.phi1, phi2, chunk.k_ratio, chunk.mu, r_abs, x_c,
+                             length=length, options=chunk.options)
+        force = res.max_force * unit / length
+        start = 0
+        for i_r, i_s, _f, _r, _u, n in cells:
+            sl = slice(start, start + n)
+            start += n
+            ok = res.success[sl]
+            x_max, mean = range_measures(xn[:n], ok, force[sl])
+            out["outcome"][i_r, i_s, :n] = res.outcome[sl]
+            out["first_contact"][i_r, i_s, :n] = res.first_contact[sl]
+            out["max_force"][i_r, i_s, :n] = force[sl]
+            out["x_c_max"][i_r, i_s] = x_max
+            out["mean_force"][i_r, i_s] = mean
+            out["n_success"][i_r, i_s] = ok.sum()
+            out["n_solver_failures"][i_r, i_s] = (res.outcome[sl] == O_SOLVER_FAILURE).sum()
+            out["n_x"][i_r, i_s] = n
+    out["n_grasps"] = np.array(n_total)
+    out["seconds"] = np.array(time.perf_counter() - t0)
+    return out
+
+
+#: Functions of this module the numbers depend on (bound here, so monkeypatching is harmless).
+_HASHED_FUNCTIONS = (range_measures, _finger, _unit, _n_positions, _simulate_chunk)
+
+
+def _empty_chunk(shape: tuple[int, ...], n_x: int) -> dict[str, np.ndarray]:
+    """Per-configuration arrays of ``shape`` (and per-position arrays of ``(*shape, n_x)``)
+    filled with the padding values: -1 codes, NaN forces and measures, zero counts."""
+    full = (*shape, n_x)
+    return {
+        "outcome": np.full(full, _CODE_FILL, dtype=np.int8),
+        "first_contact": np.full(full, _CODE_FILL, dtype=np.int8),
+        "max_force": np.full(full, np.nan, dtype=np.float32),
+        "x_c_max": np.full(shape, np.nan),
+        "mean_force": np.full(shape, np.nan),
+        "n_success": np.zeros(shape, dtype=np.int16),
+        "n_solver_failures": np.zeros(shape, dtype=np.int16),
+        "n_x": np.zeros(shape, dtype=np.int16),
+    }
+
+
+# -- metadata and hashing ------------------------------------------------------------------------
+
+def source_hash() -> str:
+    """SHA-256 of the solver sources (geometry, contact, simulate) and of the sweep's own
+    measure and chunk functions: any change to them makes cached sweeps stale."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in _SOURCE_FILES:
+        h.update(name.encode() + b"\0" + (here / name).read_bytes() + b"\0")
+    for func in _HASHED_FUNCTIONS:
+        h.update(inspect.getsource(func).encode())
+    return h.hexdigest()
+
+
+def _package_version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def _floats(values) -> list[float]:
+    return [float(v) for v in np.atleast_1d(np.asarray(values, dtype=float))]
+
+
+def _inputs(kind: str, grid: dict[str, list[float]], mu: float, dx: float,
+            options: Options) -> dict:
+    """Everything the numbers of a sweep depend on (JSON-ready; compared to detect staleness)."""
+    return {
+        "format": FORMAT_VERSION,
+        "kind": kind,
+        "grid": grid,
+        "mu": float(mu),
+        "dx": float(dx),
+        "options": asdict(options),
+        "version": _package_version(),
+        "source_sha256": source_hash(),
+    }
+
+
+def _digest(obj) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()
+
+
+def _differences(found: dict, expected: dict) -> list[str]:
+    """Names of the input entries that differ (``grid.phi1``, ``mu``, ``source_sha256`` ...)."""
+    keys = sorted(set(found) | set(expected))
+    out = []
+    for k in keys:
+        a, b = found.get(k), expected.get(k)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += [f"{k}.{d}" for d in _differences(a, b)]
+        elif a != b:
+            out.append(k)
+    return out
+
+
+# -- files -----------------------------------------------------------------------------------
+
+def default_path(name: str) -> Path:
+    """Cache file of a named sweep: ``data/sweep_<name>.npz`` in the project."""
+    return DATA_DIR / f"sweep_{name}.npz"
+
+
+def _partial_dir(out: Path) -> Path:
+    return out.with_name(out.name.removesuffix(".npz") + ".partial")
+
+
+def _atomic_savez(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """``np.savez_compressed`` to a temporary file in the same directory, then ``os.replace``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600 files
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save_sweep(sweep: Sweep, path: str | os.PathLike) -> Path:
+    """Write a sweep as a compressed npz, no pickles: ``axis_*``, ``data_*``, ``meta`` (JSON)."""
+    path = Path(path)
+    arrays = {f"axis_{k}": v for k, v in sweep.axes.items()}
+    arrays |= {f"data_{k}": v for k, v in sweep.data.items()}
+    arrays["meta"] = np.array(json.dumps(sweep.meta))
+    _atomic_savez(path, arrays)
+    return path
+
+
+def read_sweep(path: str | os.PathLike) -> Sweep:
+    """Read a file written by :func:`save_sweep` (``allow_pickle=False``), without any check."""
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        axes = {k[5:]: z[k] for k in z.files if k.startswith("axis_")}
+        data = {k[5:]: z[k] for k in z.files if k.startswith("data_")}
+    axes = {k: axes[k] for k in meta["axis_order"]}
+    return Sweep(axes, data, meta)
+
+
+# -- progress --------------------------------------------------------------------------------
+
+class _Progress:
+    """One carriage-return status line on stderr: chunks, grasps/s and ETA."""
+
+    def __init__(self, label: str, n_chunks: int, n_grasps: int, enabled: bool,
+                 stream: TextIO | None = None):
+        self.label, self.n_chunks, self.n_grasps = label, n_chunks, n_grasps
+        self.enabled, self.stream = enabled, stream or sys.stderr
+        self.chunks = self.grasps = self.computed = 0
+        self.t0 = time.perf_counter()
+
+    def update(self, n_grasps: int, computed: bool = True) -> None:
+        self.chunks += 1
+        self.grasps += n_grasps
+        self.computed += n_grasps if computed else 0
+        if not self.enabled:
+            return
+        dt = time.perf_counter() - self.t0
+        rate = self.computed / dt if dt > 0 else 0.0
+        left = self.n_grasps - self.grasps
+        eta = f"{left / rate:5.0f} s" if rate > 0 else "    ? s"
+        self.stream.write(f"\r{self.label}: {self.chunks}/{self.n_chunks} chunks, "
+                          f"{self.grasps:,}/{self.n_grasps:,} grasps, {rate:,.0f} grasps/s, "
+                          f"ETA {eta}, elapsed {dt:.0f} s ")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+# -- running ---------------------------------------------------------------------------------
+
+def _run_chunks(chunks: list[_Chunk], inputs: dict, executor: Executor | None,
+                jobs: int | None, partial: Path | None,
+                progress: _Progress) -> dict[tuple[int, int], dict[str, np.ndarray]]:
+    """Results of every chunk, keyed by ``(i_k, i_phi1)``; finished chunks found in
+    ``partial`` are reused, newly finished ones are written there as they arrive."""
+    results: dict[tuple[int, int], dict[str, np.ndarray]] = {}
+    todo = []
+    for c in chunks:
+        f = _chunk_file(partial, c, inputs)
+        if f is not None and f.exists():
+            with np.load(f, allow_pickle=False) as z:
+                results[c.i_k, c.i_phi1] = {k: z[k] for k in z.files}
+            progress.update(int(results[c.i_k, c.i_phi1]["n_grasps"]), computed=False)
+        else:
+            todo.append(c)
+
+    def done(c: _Chunk, res: dict[str, np.ndarray]) -> None:
+        f = _chunk_file(partial, c, inputs)
+        if f is not None:
+            _atomic_savez(f, res)
+        results[c.i_k, c.i_phi1] = res
+        progress.update(int(res["n_grasps"]))
+
+    if executor is None and jobs == 1:
+        for c in todo:
+            done(c, _simulate_chunk(c))
+        return results
+    own = executor is None
+    pool = ProcessPoolExecutor(max_workers=jobs or os.cpu_count()) if own else executor
+    futures = {}
+    try:
+        futures = {pool.submit(_simulate_chunk, c): c for c in todo}
+        for fut in as_completed(futures):
+            done(futures[fut], fut.result())
+    finally:
+        for fut in futures:  # after an error or Ctrl-C: drop what has not started
+            fut.cancel()
+        if own:
+            pool.shutdown(wait=True, cancel_futures=True)
+    return results
+
+
+def _chunk_file(partial: Path | None, chunk: _Chunk, inputs: dict) -> Path | None:
+    if partial is None:
+        return None
+    return partial / f"chunk_{chunk.i_k:02d}_{chunk.i_phi1:03d}_" \
+                     f"{_digest({'chunk': chunk.spec(), 'inputs': inputs})[:16]}.npz"
+
+
+def _assemble(chunks: list[_Chunk], results: dict, shape: tuple[int, int, int, int],
+              n_x: int) -> dict[str, np.ndarray]:
+    """Place the chunk arrays into ``(k_ratio, r, phi1, second[, x_c])`` arrays."""
+    data = _empty_chunk(shape, n_x)
+    for c in chunks:
+        res = results[c.i_k, c.i_phi1]
+        for k, arr in data.items():
+            arr[c.i_k, :, c.i_phi1] = res[k]
+    return data
+
+
+def _geometry(kind: str, phi1: np.ndarray, second: np.ndarray) -> dict[str, np.ndarray]:
+    """Rest geometry of every ``(phi1, second)`` cell, lengths in units of ``L``."""
+    shape = (phi1.size, second.size)
+    geo = {"phi2": np.full(shape, np.nan), "length": np.full(shape, np.nan),
+           "x_box": np.full(shape, np.nan), "y_box": np.full(shape, np.nan),
+           "valid": np.zeros(shape, dtype=bool)}
+    for i, p1 in enumerate(phi1):
+        for j, s in enumerate(second):
+            f = _finger(kind, float(p1), float(s), 1.0, 0.0)
+            if f is not None:
+                unit = _unit(kind, f)
+                geo["phi2"][i, j], geo["length"][i, j] = f.phi2, f.length / unit
+                geo["x_box"][i, j], geo["y_box"][i, j] = f.x_box / unit, f.y_box / unit
+                geo["valid"][i, j] = True
+    return geo
+
+
+def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: Options | None,
+           executor: Executor | None, jobs: int | None, progress: bool,
+           out: str | os.PathLike | None) -> Sweep:
+    """Shared body of :func:`sweep_length` and :func:`sweep_width`."""
+    if kind not in SWEEP_KINDS:
+        raise ValueError(f"kind must be one of {SWEEP_KINDS}, got {kind!r}")
+    dx = check_positive("dx", dx)
+    mu = check_positive("mu", mu, allow_zero=True)
+    options = options or Options()
+    second_name = "phi2" if kind == "length" else "aspect"
+    axes = {"k_ratio": np.asarray(_floats(k_ratio)), "r": np.asarray(_floats(r)),
+            "phi1": np.asarray(_floats(phi1)), second_name: np.asarray(_floats(second))}
+    for name, values in axes.items():
+        if values.size == 0 or np.unique(values).size != values.size:
+            raise ValueError(f"{name} must be a non-empty grid of distinct values")
+        if name in ("phi1", "phi2"):
+            check_array_range(f"{name} (degrees)", values, 0.0, 90.0)
+        elif not np.all(np.isfinite(values) & (values > 0)):
+            raise ValueError(f"{name} must be finite and positive, got {values.tolist()}")
+    inputs = _inputs(kind, {k: v.tolist() for k, v in axes.items()}, mu, dx, options)
+    geo = _geometry(kind, axes["phi1"], axes[second_name])
+    r_max = float(axes["r"].max())
+    ok = geo["valid"]
+    n_x = max(int(np.floor((geo["x_box"][ok].max() + r_max) / dx + 1e-9)) + 1, 1) if ok.any() \
+        else 1
+    chunks = [_Chunk(kind, i_k, i_p, float(k), float(p1), tuple(axes["r"].tolist()),
+                     tuple(axes[second_name].tolist()), mu, dx, n_x, options)
+              for i_k, k in enumerate(axes["k_ratio"]) for i_p, p1 in enumerate(axes["phi1"])]
+    n_grasps = _count_grasps(geo, axes["r"], dx) * axes["k_ratio"].size
+
+    out_path = None if out is None else Path(out)
+    partial = None if out_path is None else _partial_dir(out_path)
+    bar = _Progress(f"sweep {kind}", len(chunks), n_grasps, progress)
+    t0 = time.perf_counter()
+    try:
+        results = _run_chunks(chunks, inputs, executor, jobs, partial, bar)
+    finally:
+        bar.close()
+    wall = time.perf_counter() - t0
+    shape = (axes["k_ratio"].size, axes["r"].size, axes["phi1"].size, axes[second_name].size)
+    data = _assemble(chunks, results, shape, n_x) | geo
+    axes["x_c"] = np.round(np.arange(n_x) * dx, 10)
+    config_dims = ["k_ratio", "r", "phi1", second_name]
+    dims = {k: config_dims for k in _PER_CONFIG} | {k: [*config_dims, "x_c"] for k in _PER_X}
+    dims |= {k: ["phi1", second_name] for k in _GEOMETRY}
+    compute = sum(float(results[c.i_k, c.i_phi1]["seconds"]) for c in chunks)
+    meta = {
+        "inputs": inputs,
+        "dims": dims,
+        "axis_order": list(axes),
+        "codes": {"outcome": list(OUTCOMES), "first_contact": list(CONTACT_KINDS),
+                  "fill": _CODE_FILL},
+        "units": {"L": "l" if kind == "length" else "x_box", "force": "f_R L / k_T",
+                  "angles": "degrees"},
+        "timing": {"wall_seconds": wall, "chunk_seconds_total": compute,
+                   "executor": _executor_name(executor, jobs),
+                   "n_grasps": n_grasps, "n_chunks": len(chunks)},
+    }
+    sweep = Sweep(axes, data, meta)
+    if out_path is not None:
+        save_sweep(sweep, out_path)
+        shutil.rmtree(partial, ignore_errors=True)
+    return sweep
+
+
+def _executor_name(executor: Executor | None, jobs: int | None) -> str:
+    if executor is not None:
+        return type(executor).__name__
+    if jobs == 1:
+        return "serial"
+    return f"ProcessPoolExecutor({jobs or os.cpu_count()})"
+
+
+def _count_grasps(geo: dict[str, np.ndarray], r: np.ndarray, dx: float) -> int:
+    """Number of grasps per stiffness ratio (for the progress bar; approximate is fine)."""
+    ok = geo["valid"]
+    xb = geo["x_box"][ok]
+    return int(sum(np.maximum(np.floor((xb + rn) / dx + 1e-9) + 1, 1).sum() for rn in r))
+
+
+def sweep_length(phi1=_PHI_GRID, phi2=_PHI_GRID, k_ratio=(0.1, 1.0, 10.0), r=(0.1, 0.5, 0.9),
+                 mu: float = 2.0, dx: float = 0.01, options: Options | None = None,
+                 executor: Executor | None = None, jobs: int | None = None,
+                 progress: bool = True, out: str | os.PathLike | None = None) -> Sweep:
+    """The link-length study (Figs 5, 6): grasp range and mean force over ``(phi1, phi2)``.
+
+    Every length is in units of the link length ``l``: ``r`` is ``r / l``, the offsets are
+    ``x_c / l = 0, dx, 2 dx, ... <= x_box / l + r / l``, forces are ``f_R l / k_T``. Each cell
+    equals :func:`grasp_range` ``(Finger(phi1, phi2, k_ratio, mu), r, dx)``.
+
+    Parameters
+    ----------
+    phi1, phi2 : array_like
+        Rest angles (degrees, in [0, 90]); default 0, 5, ..., 90.
+    k_ratio : array_like
+        Stiffness ratios ``k1 / k2``.
+    r : array_like
+        Object radii ``r / l``.
+    mu : float
+        Friction coefficient.
+    dx : float
+        Offset step ``x_c / l``.
+    options : Options, optional
+        Modelling choices (see :class:`grasplib.Options`).
+    executor : concurrent.futures.Executor, optional
+        Where the chunks run (it is not shut down). Any ``Executor`` works: a
+        ``ThreadPoolExecutor``, a ``ProcessPoolExecutor``, or a cluster's, e.g.
+        ``dask.distributed.Client(...).get_executor()``. Default: a ``ProcessPoolExecutor``
+        with ``jobs`` workers.
+    jobs : int, optional
+        Worker processes of the default executor (default ``os.cpu_count()``); ``jobs=1`` runs
+        in this process without a pool.
+    progress : bool
+        Print a progress line (chunks done, grasps/s, ETA) on stderr.
+    out : path, optional
+        Save the result as a compressed npz (see :func:`save_sweep`). Finished chunks are then
+        written as they arrive to ``<out without .npz>.partial/`` (each atomically, named by a
+        hash of the chunk and of the inputs), so a rerun after Ctrl-C or a crash resumes; the
+        directory is removed once ``out`` is written. Without ``out`` nothing is written.
+
+    Returns
+    -------
+    Sweep
+        Axes ``k_ratio, r, phi1, phi2, x_c``; see :class:`Sweep` for the arrays.
+    """
+    return _sweep("length", phi1, phi2, k_ratio, r, mu, dx, options, executor, jobs, progress,
+                  out)
+
+
+def sweep_width(phi1=_PHI_GRID, aspect=_ASPECT_GRID, k_ratio=(0.1, 1.0, 10.0),
+                r=(0.1, 0.5, 0.9), mu: float = 2.0, dx: float = 0.01,
+                options: Options | None = None, executor: Executor | None = None,
+                jobs: int | None = None, progress: bool = True,
+                out: str | os.PathLike | None = None) -> Sweep:
+    """The grasper-width study (Figs 7, 8): grasp range and mean force over ``(phi1, aspect)``.
+
+    ``aspect = y_box / x_box`` of the rest finger; the link length follows from the width,
+    ``l / x_box = 1 / (cos phi1 + cos(phi1 + phi2))`` with ``phi2 = 2 (atan(aspect) - phi1)``.
+    Every length is in units of ``x_box``: ``r`` is ``r / x_box``, offsets
+    ``x_c / x_box = 0, dx, ... <= 1 + r / x_box``, forces ``f_R x_box / k_T``. Each cell equals
+    :func:`grasp_range` ``(Finger.from_width(phi1, aspect, k_ratio, mu), r * x_box, dx,
+    normalise='x_box')``. Cells whose implied ``phi2`` is outside [0, 90] deg (aspect outside
+    ``tan(phi1) .. tan(phi1 + 45 deg)``) cannot be built: ``data['valid']`` is False there and
+    their measures are NaN (codes -1, ``n_x`` 0).
+
+    Parameters are those of :func:`sweep_length`, with ``aspect`` (default 0.5, 0.625, ..., 3)
+    in place of ``phi2``; the result has axes ``k_ratio, r, phi1, aspect, x_c``.
+    """
+    return _sweep("width", phi1, aspect, k_ratio, r, mu, dx, options, executor, jobs, progress,
+                  out)
+
+
+def load_sweep(name: str, *, path: str | os.PathLike | None = None, recompute: bool = True,
+               executor: Executor | None = None, jobs: int | None = None,
+               progress: bool = True, **params) -> Sweep:
+    """The cached sweep ``data/sweep_<name>.npz``, recomputed if it is missing or stale.
+
+    Parameters
+    ----------
+    name : {'length', 'width'}
+        Which study.
+    path : path, optional
+        Cache file (default :func:`default_path` ``(name)``).
+    recompute : bool
+        If the file is missing or its inputs differ from the expected ones (grid, ``mu``,
+        ``dx``, options, grasplib version, source hash), recompute it (with a message on
+        stderr) and save it; if False, raise :class:`StaleSweepError` instead.
+    executor, jobs, progress
+        As in :func:`sweep_length`, used when recomputing.
+    **params
+        Grid and model parameters of :func:`sweep_length` / :func:`sweep_width` (``phi1``,
+        ``phi2`` or ``aspect``, ``k_ratio``, ``r``, ``mu``, ``dx``, ``options``); the defaults
+        are the paper's.
+    """
+    if name not in SWEEP_KINDS:
+        raise ValueError(f"name must be one of {SWEEP_KINDS}, got {name!r}")
+    func = sweep_length if name == "length" else sweep_width
+    path = Path(path) if path is not None else default_path(name)
+    expected = _expected_inputs(name, func, params)
+    if path.exists():
+        sweep = read_sweep(path)
+        found = sweep.meta.get("inputs", {})
+        diff = _differences(found, expected)
+        if not diff:
+            return sweep
+        reason = f"{path} is stale (differs in: {', '.join(diff)})"
+    else:
+        reason = f"{path} does not exist"
+    if not recompute:
+        raise StaleSweepError(f"{reason}; run `python -m grasplib sweep {name}` or call "
+                              f"load_sweep({name!r}) with recompute=True")
+    print(f"grasplib: {reason}; recomputing the {name} sweep", file=sys.stderr)
+    return func(**params, executor=executor, jobs=jobs, progress=progress, out=path)
+
+
+def _expected_inputs(name: str, func, params: dict) -> dict:
+    """The ``inputs`` metadata that ``func(**params)`` would record (JSON round-tripped)."""
+    sig = inspect.signature(func)
+    unknown = (set(params) - set(sig.parameters)) | ({"executor", "jobs", "progress", "out"}
+                                                     & set(params))
+    if unknown:
+        raise TypeError(f"unexpected sweep parameters: {sorted(unknown)}")
+    bound = sig.bind_partial(**params)
+    bound.apply_defaults()
+    a = bound.arguments
+    second = "phi2" if name == "length" else "aspect"
+    grid = {"k_ratio": _floats(a["k_ratio"]), "r": _floats(a["r"]), "phi1": _floats(a["phi1"]),
+            second: _floats(a[second])}
+    inputs = _inputs(name, grid, a["mu"], a["dx"], a["options"] or Options())
+    return json.loads(json.dumps(inputs))

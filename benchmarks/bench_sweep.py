@@ -1,0 +1,145 @@
+"""Fast sweep engine against the plain reference implementation, on the same configurations.
+
+Times, in one run and on one core each:
+
+* the fast engine: :func:`grasplib.sweep.sweep_length` (vectorised continuation with event
+  location, one :func:`grasplib.simulate_batch` call per chunk) run in this process;
+* the reference: :func:`grasplib.reference.reference_grasp_range` (scalar loop over grasps,
+  fixed travel steps of 0.002 l, a ``scipy.optimize`` root-find per step),
+
+checks that both give the same ``(x_c)_max`` for every configuration (mismatches are listed,
+never hidden), and extrapolates both to the full Figs 5-8 sweeps (link-length and width grids
+at 5 deg, 3 stiffness ratios, 3 radii) on 1 and 2 cores.
+
+Usage: ``python benchmarks/bench_sweep.py [--quick]`` (``--quick``: one configuration).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+from grasplib.geometry import Finger
+from grasplib.reference import reference_grasp_range
+from grasplib.sweep import DATA_DIR, read_sweep, sweep_length
+
+MU = 2.0
+#: The subset: a (phi1, phi2) grid holding C = (5, 0), F = (45, 0), D = (45, 45) and A = (25, 45).
+FULL = {"phi1": (5.0, 25.0, 45.0), "phi2": (0.0, 45.0), "k_ratio": (0.1, 10.0),
+        "r": (0.1, 0.5, 0.9)}
+QUICK = {"phi1": (25.0,), "phi2": (45.0,), "k_ratio": (10.0,), "r": (0.5,)}
+
+
+def full_sweep_ranges(step: float = 5.0, aspect_step: float = 0.125) -> tuple[int, int]:
+    """Number of grasp ranges in the full length and width sweeps (3 k_ratio x 3 radii)."""
+    angles = np.arange(0.0, 90.0 + 1e-9, step)
+    n_length = angles.size**2 * 9
+    n_width = 0
+    for phi1 in angles:
+        for aspect in np.arange(0.5, 3.0 + 1e-9, aspect_step):
+            try:
+                Finger.from_width(float(phi1), float(aspect))
+            except ValueError:
+                continue
+            n_width += 9
+    return n_length, n_width
+
+
+def time_fast(grid: dict) -> tuple[float, float, dict]:
+    """Wall and CPU seconds of the fast engine on the grid (this process, one core), and
+    ``{config: x_c_max}``."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    sweep = sweep_length(**grid, mu=MU, jobs=1, progress=False)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    out = {}
+    for i_k, k in enumerate(grid["k_ratio"]):
+        for i_r, r in enumerate(grid["r"]):
+            for i_p, p1 in enumerate(grid["phi1"]):
+                for i_s, p2 in enumerate(grid["phi2"]):
+                    out[k, r, p1, p2] = float(sweep.data["x_c_max"][i_k, i_r, i_p, i_s])
+    return wall, cpu, out
+
+
+def time_reference(configs) -> tuple[float, float, dict]:
+    """Wall and CPU seconds of the reference on the same configurations, and
+    ``{config: x_c_max}``."""
+    out = {}
+    t0, c0 = time.perf_counter(), time.process_time()
+    for i, (k, r, p1, p2) in enumerate(configs):
+        t = time.perf_counter()
+        out[k, r, p1, p2] = reference_grasp_range(p1, p2, k, MU, r)["x_c_max"]
+        print(f"  reference {i + 1}/{len(configs)}: k1/k2={k:g} r={r:g} phi=({p1:g}, {p2:g}) "
+              f"{time.perf_counter() - t:.1f} s", file=sys.stderr)
+    return time.perf_counter() - t0, time.process_time() - c0, out
+
+
+def _fmt(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.1f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.2f} h"
+
+
+def measured_full_sweeps() -> list[str]:
+    """Wall times recorded in the cached full sweeps, if they are present."""
+    lines = []
+    for name in ("length", "width"):
+        path = DATA_DIR / f"sweep_{name}.npz"
+        if path.exists():
+            t = read_sweep(path).meta["timing"]
+            lines.append(f"  cached data/sweep_{name}.npz: {t['wall_seconds']:.1f} s wall, "
+                         f"{t['n_grasps']:,} grasps, {t['executor']}")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="one configuration (smoke run)")
+    args = parser.parse_args(argv)
+    grid = QUICK if args.quick else FULL
+    configs = [(k, r, p1, p2) for k in grid["k_ratio"] for r in grid["r"]
+               for p1 in grid["phi1"] for p2 in grid["phi2"]]
+    n = len(configs)
+    print(f"subset: {n} grasp ranges (phi1 {grid['phi1']}, phi2 {grid['phi2']}, "
+          f"k1/k2 {grid['k_ratio']}, r/l {grid['r']}, mu {MU}); cpu_count {os.cpu_count()}, "
+          f"load average {os.getloadavg()[0]:.2f}")
+
+    w_fast, t_fast, x_fast = time_fast(grid)
+    w_ref, t_ref, x_ref = time_reference(configs)
+
+    mismatches = [(c, x_fast[c], x_ref[c]) for c in configs
+                  if not np.isclose(x_fast[c], x_ref[c], rtol=0.0, atol=1e-9)]
+    print(f"(x_c)_max: {n - len(mismatches)}/{n} configurations agree")
+    for (k, r, p1, p2), a, b in mismatches:
+        print(f"  MISMATCH k1/k2={k:g} r={r:g} phi=({p1:g}, {p2:g}): fast {a:.2f}, "
+              f"reference {b:.2f}")
+
+    # CPU time of this process: robust to other load on the machine (wall time also shown)
+    per_fast, per_ref = t_fast / n, t_ref / n
+    print(f"fast engine: {t_fast:.2f} s CPU, {w_fast:.2f} s wall "
+          f"({1e3 * per_fast:.1f} ms CPU per grasp range, 1 core)")
+    print(f"reference:   {t_ref:.2f} s CPU, {w_ref:.2f} s wall "
+          f"({1e3 * per_ref:.0f} ms CPU per grasp range, 1 core)")
+    print(f"speed ratio reference / fast: {t_ref / t_fast:.0f}x (CPU), "
+          f"{w_ref / w_fast:.0f}x (wall)")
+
+    n_length, n_width = full_sweep_ranges()
+    total = n_length + n_width
+    print(f"full Figs 5-8 sweeps: {n_length} + {n_width} = {total} grasp ranges; extrapolated "
+          "from this subset (2 cores assumes ideal scaling):")
+    for name, per in (("fast", per_fast), ("reference", per_ref)):
+        print(f"  {name:9}: {_fmt(total * per)} on 1 core, {_fmt(total * per / 2)} on 2 cores")
+    lines = measured_full_sweeps()
+    if lines:
+        print("measured (the subset is small per batch, so the full sweeps run faster per range):")
+        print("\n".join(lines))
+    return 1 if mismatches else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
