@@ -422,8 +422,11 @@ def _eval_joint2(p, y, aux, opts):
     ok &= np.isfinite(fN)
     dx, dy = p.xc - j2x, cy - j2y
     ev = np.zeros(y.shape, dtype=np.int8)
-    ev[dx * np.cos(q2) + dy * np.sin(q2) > 0.0] = E_TO_L2
-    ev[dx * np.cos(q1) + dy * np.sin(q1) < 0.0] = E_TO_L1
+    # a small dead band at the vertex keeps a contact arriving from one link from bouncing
+    # straight back onto it (a straight joint, where both tests meet)
+    band = 1e-6 * p.l
+    ev[dx * np.cos(q2) + dy * np.sin(q2) > band] = E_TO_L2
+    ev[dx * np.cos(q1) + dy * np.sin(q1) < -band] = E_TO_L1
     ev[q1 < 0.0] = E_LIMIT
     ev[fN < 0.0] = E_SEPARATE
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
