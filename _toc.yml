@@ -12,6 +12,14 @@ parts:
       - file: book/03_link2_contact
       - file: book/04_link1_contact
       - file: book/05_simulation
+  - caption: The design studies
+    chapters:
+      - file: book/06_length_parameterisation
+      - file: book/07_width_parameterisation
+      - file: book/08_optimum_configurations
+      - file: book/09_experiment
+      - file: book/10_intuitive_configurations
+      - file: book/11_open_questions
   - caption: Reference
     chapters:
       - file: book/api
