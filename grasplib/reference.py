@@ -80,7 +80,7 @@ def _dot(a: tuple[float, float], b: tuple[float, float]) -> float:
 
 
 def _cross(a: tuple[float, float], b: tuple[float, float]) -> float:
-    """Planar cross product a x b = a_x b_y - a_y b_x (CCW positive)."""
+    """Scalar cross product of two plane vectors, a_x b_y - a_y b_x (counter-clockwise > 0)."""
     return a[0] * b[1] - a[1] * b[0]
 
 
