@@ -35,17 +35,16 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from .geometry import CONTACT_KINDS, Finger
+from .geometry import Finger
 from .plots import COLORS
-from .simulate import OUTCOMES, Options, simulate_batch
+from .simulate import Options
 from .sweep import (
-    GraspRange,
     Sweep,
     _differences,
     _expected_inputs,
+    batch_ranges,
     default_path,
     load_sweep,
-    range_measures,
     read_sweep,
     sweep_length,
     sweep_width,
@@ -110,70 +109,6 @@ def study_sweep(name: str, *, fast: bool | None = None) -> Sweep:
         print(f"note: {path.name} is out of date ({', '.join(diff)}); shown as cached",
               file=sys.stderr)
     return sweep
-
-
-def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float = 0.01,
-                 normalise: str = "l", options: Options | None = None,
-                 rule: str = "largest") -> list[GraspRange]:
-    """Grasp ranges of many designs, solved as one batch.
-
-    Cell ``i`` is ``grasp_range(fingers[i], radii[i], dx, normalise, options, rule)``: the same
-    offsets, outcomes and measures, but all grasps of all cells advance together in one call of
-    :func:`grasplib.simulate_batch`, which is several times faster than a loop. ``mu`` and the
-    stiffness ratio may differ between cells; ``options`` is shared.
-
-    Parameters
-    ----------
-    fingers : sequence of Finger
-        The designs (their ``length`` sets the unit of ``radii``).
-    radii : sequence of float
-        Object radius of each cell, in the unit of its finger's ``length``.
-    dx : float
-        Offset step in units of the normalising length.
-    normalise : {'l', 'x_box'}
-        Normalising length of offsets and forces.
-    options : Options, optional
-        Modelling choices.
-    rule : {'largest', 'contiguous'}
-        How ``(x_c)_max`` is read from the successes.
-
-    Returns
-    -------
-    list of GraspRange
-        One per cell, in order.
-    """
-    if len(fingers) != len(radii):
-        raise ValueError("fingers and radii must have the same length")
-    if normalise not in ("l", "x_box"):
-        raise ValueError(f"normalise must be 'l' or 'x_box', got {normalise!r}")
-    cols: dict[str, list[np.ndarray]] = {k: [] for k in ("p1", "p2", "k", "mu", "r", "x", "ln")}
-    offsets, units = [], []
-    for f, r in zip(fingers, radii, strict=True):
-        unit = f.length if normalise == "l" else f.x_box
-        n = max(int(np.floor((f.x_box + r) / unit / dx + 1e-9)) + 1, 1)
-        xn = np.round(np.arange(n) * dx, 10)
-        offsets.append(xn)
-        units.append(unit)
-        for key, val in (("p1", f.phi1), ("p2", f.phi2), ("k", f.k_ratio), ("mu", f.mu),
-                         ("r", r), ("ln", f.length)):
-            cols[key].append(np.full(n, float(val)))
-        cols["x"].append(xn * unit)
-    flat = {k: np.concatenate(v) for k, v in cols.items()}
-    res = simulate_batch(flat["p1"], flat["p2"], flat["k"], flat["mu"], flat["r"], flat["x"],
-                         length=flat["ln"], options=options)
-    out, start = [], 0
-    names, kinds = np.array(OUTCOMES, dtype=object), np.array(CONTACT_KINDS, dtype=object)
-    for f, r, xn, unit in zip(fingers, radii, offsets, units, strict=True):
-        sl = slice(start, start + len(xn))
-        start += len(xn)
-        force = res.max_force[sl] * unit / f.length
-        x_max, mean = range_measures(xn, res.success[sl], force, rule)
-        out.append(GraspRange(finger=f, r=float(r), normalise=normalise, x_c=xn,
-                              success=res.success[sl], max_force=force,
-                              outcome=names[res.outcome[sl]],
-                              first_contact=kinds[res.first_contact[sl]],
-                              x_c_max=float(x_max), mean_force=float(mean)))
-    return out
 
 
 # --------------------------------------------------------------------------- maps

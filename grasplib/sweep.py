@@ -10,6 +10,7 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -22,6 +23,7 @@ from .geometry import CONTACT_KINDS, Finger
 from .simulate import O_SOLVER_FAILURE, OUTCOMES, SUCCESS_OUTCOMES, Options, simulate_batch
 
 __all__ = [
+    "batch_ranges",
     "GraspRange",
     "grasp_range",
     "range_measures",
@@ -106,20 +108,72 @@ def grasp_range(finger: Finger, r: float, dx: float = 0.01, normalise: str = "l"
     dx = check_positive("dx", dx)
     if normalise not in ("l", "x_box"):
         raise ValueError(f"normalise must be 'l' or 'x_box', got {normalise!r}")
-    unit = finger.length if normalise == "l" else finger.x_box
-    n = max(int(np.floor((finger.x_box + r) / unit / dx + 1e-9)) + 1, 1)
-    xn = np.round(np.arange(n) * dx, 10)
-    res = simulate_batch(finger.phi1, finger.phi2, finger.k_ratio, finger.mu, r, xn * unit,
-                         length=finger.length, k1=finger.k1, options=options)
-    force = res.max_force * unit / finger.length
-    x_max, mean = range_measures(xn, res.success, force, rule)
-    return GraspRange(
-        finger=finger, r=r, normalise=normalise, x_c=xn, success=res.success,
-        max_force=force,
-        outcome=np.array(OUTCOMES, dtype=object)[res.outcome],
-        first_contact=np.array(CONTACT_KINDS, dtype=object)[res.first_contact],
-        x_c_max=float(x_max), mean_force=float(mean),
-    )
+    return batch_ranges([finger], [r], dx=dx, normalise=normalise, options=options,
+                        rule=rule)[0]
+
+
+def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float = 0.01,
+                 normalise: str = "l", options: Options | None = None,
+                 rule: str = "largest") -> list[GraspRange]:
+    """Grasp ranges of many designs, solved as one batch.
+
+    Cell ``i`` is ``grasp_range(fingers[i], radii[i], dx, normalise, options, rule)``: the same
+    offsets, outcomes and measures, but all grasps of all cells advance together in one call of
+    :func:`grasplib.simulate_batch`, which is several times faster than a loop. ``mu`` and the
+    stiffness ratio may differ between cells; ``options`` is shared.
+
+    Parameters
+    ----------
+    fingers : sequence of Finger
+        The designs (their ``length`` sets the unit of ``radii``).
+    radii : sequence of float
+        Object radius of each cell, in the unit of its finger's ``length``.
+    dx : float
+        Offset step in units of the normalising length.
+    normalise : {'l', 'x_box'}
+        Normalising length of offsets and forces.
+    options : Options, optional
+        Modelling choices.
+    rule : {'largest', 'contiguous'}
+        How ``(x_c)_max`` is read from the successes.
+
+    Returns
+    -------
+    list of GraspRange
+        One per cell, in order.
+    """
+    if len(fingers) != len(radii):
+        raise ValueError("fingers and radii must have the same length")
+    if normalise not in ("l", "x_box"):
+        raise ValueError(f"normalise must be 'l' or 'x_box', got {normalise!r}")
+    cols: dict[str, list[np.ndarray]] = {k: [] for k in ("p1", "p2", "k", "mu", "r", "x", "ln")}
+    offsets, units = [], []
+    for f, r in zip(fingers, radii, strict=True):
+        unit = f.length if normalise == "l" else f.x_box
+        n = max(int(np.floor((f.x_box + r) / unit / dx + 1e-9)) + 1, 1)
+        xn = np.round(np.arange(n) * dx, 10)
+        offsets.append(xn)
+        units.append(unit)
+        for key, val in (("p1", f.phi1), ("p2", f.phi2), ("k", f.k_ratio), ("mu", f.mu),
+                         ("r", r), ("ln", f.length)):
+            cols[key].append(np.full(n, float(val)))
+        cols["x"].append(xn * unit)
+    flat = {k: np.concatenate(v) for k, v in cols.items()}
+    res = simulate_batch(flat["p1"], flat["p2"], flat["k"], flat["mu"], flat["r"], flat["x"],
+                         length=flat["ln"], options=options)
+    out, start = [], 0
+    names, kinds = np.array(OUTCOMES, dtype=object), np.array(CONTACT_KINDS, dtype=object)
+    for f, r, xn, unit in zip(fingers, radii, offsets, units, strict=True):
+        sl = slice(start, start + len(xn))
+        start += len(xn)
+        force = res.max_force[sl] * unit / f.length
+        x_max, mean = range_measures(xn, res.success[sl], force, rule)
+        out.append(GraspRange(finger=f, r=float(r), normalise=normalise, x_c=xn,
+                              success=res.success[sl], max_force=force,
+                              outcome=names[res.outcome[sl]],
+                              first_contact=kinds[res.first_contact[sl]],
+                              x_c_max=float(x_max), mean_force=float(mean)))
+    return out
 
 
 # -- design-space sweeps (Figs 5-8) -----------------------------------------------------------
