@@ -150,7 +150,7 @@ def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float
     offsets, units = [], []
     for f, r in zip(fingers, radii, strict=True):
         unit = f.length if normalise == "l" else f.x_box
-        n = max(int(np.floor((f.x_box + r) / unit / dx + 1e-9)) + 1, 1)
+        n = _n_positions(f, r, unit, dx)
         xn = np.round(np.arange(n) * dx, 10)
         offsets.append(xn)
         units.append(unit)
