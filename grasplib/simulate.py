@@ -280,6 +280,9 @@ class _Engine:
         self.y_corner = np.full(n, -np.inf)
         self.y_corner_first = np.full(n, -np.inf)
         self.n_corner = np.zeros(n, dtype=np.int64)
+        # the last stuck tip that met link 2 (a corner starts there): travel, link angles
+        self.y_touch = np.full(n, -np.inf)
+        self.q_touch = np.zeros((2, n))
         self.outcome = np.zeros(n, dtype=np.int8)
         self.first = np.zeros(n, dtype=np.int8)
         self.steps = np.zeros(n, dtype=np.int64)
@@ -449,6 +452,9 @@ class _Engine:
         code = ev.event
         case = self.case[idx]
         cy = p.y0[idx] - y
+        touch = (code == C.E_TO_L2) & (case == C.TS)
+        self.y_touch[idx[touch]] = y[touch]
+        self.q_touch[:, idx[touch]] = ev.q1[touch], ev.q2[touch]
         handover = ((code == C.E_TO_L2) & (case == C.TK)) | ((code == C.E_TO_TK) & (case == C.L2))
         back = handover & (y - self.y_handover[idx] < 1e-6 * p.l[idx])
         self.y_handover[idx[handover]] = y[handover]
@@ -543,11 +549,16 @@ class _Engine:
         robot stalls (outcome ``jammed``).
         """
         p = self.p
+        # a corner reached from a stuck tip that met link 2 is that stuck state (the snaps
+        # in between moved the finger away from it)
+        touched = y - self.y_touch[idx] < 1e-4 * p.l[idx]
+        q1 = np.where(touched, self.q_touch[0, idx], q1)
+        q2 = np.where(touched, self.q_touch[1, idx], q2)
         # the same corner again at once, or a third time within a short travel: jammed
         near = y - self.y_corner_first[idx] < 1e-3 * p.l[idx]
         self.n_corner[idx] = np.where(near, self.n_corner[idx] + 1, 1)
         self.y_corner_first[idx] = np.where(near, self.y_corner_first[idx], y)
-        again = (y - self.y_corner[idx] < 1e-6 * p.l[idx]) | (self.n_corner[idx] >= 3)
+        again = (y - self.y_corner[idx] < 1e-4 * p.l[idx]) | (self.n_corner[idx] >= 3)
         self._finish(idx[again], O_JAMMED)
         st = idx[~again]
         if st.size:
