@@ -369,7 +369,7 @@ def _eval_tip_stick(p, y, aux, opts):
     fN = np.where(zero, 0.0, fN)
     fT = np.where(zero, 0.0, fT)
     ok &= np.isfinite(fN) & np.isfinite(fT)
-    mu = p.mu
+    mu = p.mu * opts.static_friction  # the stuck tip holds up to the static coefficient
     ev = np.zeros(y.shape, dtype=np.int8)
     ev[s2 < 0.0] = E_TO_L2
     ev[link1_penetrates(q1, p.xc, cy, p.r, p.l)] = E_TWO_POINT

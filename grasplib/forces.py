@@ -31,6 +31,7 @@ __all__ = [
     "READINGS",
     "force_readings",
     "reading_scores",
+    "static_friction_scan",
     "lock_gamma_deg",
     "lock_scan",
     "FAILURE_CAUSES",
@@ -77,6 +78,26 @@ def reading_scores(rows: Sequence[dict]) -> dict[str, float]:
         d = [abs(round(row[key], 2) - row["paper"]) for row in rows
              if row["paper"] is not None and math.isfinite(row[key])]
         out[key] = float(np.mean(d)) if d else math.nan
+    return out
+
+
+def static_friction_scan(ratios: Sequence[float] = (1.0, 1.25, 1.5, 2.0, 3.0),
+                         tables: Sequence[str] = ("table4",)) -> list[dict]:
+    """The Table 4 comparison with a stuck tip that holds more than the sliding friction.
+
+    For each ratio ``mu_s / mu`` (``Options.static_friction``) the cells are recomputed and
+    scored: ``ratio``, ``whole`` and ``free`` (mean ``|ours - paper|`` of the force readings,
+    as :func:`reading_scores`), ``range`` (the same for ``x_c_max``) and ``rows`` (the cells,
+    as :func:`force_readings`).
+    """
+    out = []
+    for ratio in ratios:
+        rows = force_readings(tables, options=Options(static_friction=float(ratio)))
+        scores = reading_scores(rows)
+        ranges = [abs(round(row["x_c_max"], 2) - PUBLISHED[row["table"]][row["config"]][0][
+            RADII.index(row["r"])]) for row in rows]
+        out.append({"ratio": float(ratio), **scores, "range": float(np.mean(ranges)),
+                    "rows": rows})
     return out
 
 

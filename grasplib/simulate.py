@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import contact as C
-from ._checks import check_array_range, check_positive
+from ._checks import check_array_range, check_positive, check_range
 from .geometry import (
     CONTACT_KINDS,
     K_JOINT2,
@@ -122,6 +122,10 @@ class Options:
         Largest continuation step in ``y`` (link lengths).
     event_tol : float
         Events are located in ``y`` to this tolerance (link lengths).
+    static_friction : float
+        Static friction of a stuck tip as a multiple of ``mu`` (at least 1): the tip breaks
+        away once ``|f_T| > static_friction * mu * f_N``; every sliding contact uses ``mu``.
+        The default 1 is the paper's single coefficient.
     max_turn_deg : float
         Largest change of either link angle in one accepted continuation step (degrees). A
         solve that lands further from the previous equilibrium is not its continuation (the
@@ -141,6 +145,7 @@ class Options:
     max_step: float = 0.02
     event_tol: float = 1e-8
     max_turn_deg: float = 3.0
+    static_friction: float = 1.0
 
     def __post_init__(self) -> None:
         for name, allowed in _CHOICES.items():
@@ -150,6 +155,7 @@ class Options:
         check_positive("max_step", self.max_step)
         check_positive("event_tol", self.event_tol)
         check_positive("max_turn_deg", self.max_turn_deg)
+        check_range("static_friction", self.static_friction, 1.0, 1e3)
 
 
 @dataclass

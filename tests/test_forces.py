@@ -12,6 +12,7 @@ import pytest
 
 from grasplib import Finger, Options, grasp_range, simulate, simulate_batch
 from grasplib.reference import reference_simulate
+from grasplib.simulate import OUTCOMES
 from grasplib.sweep import batch_ranges
 
 MU = 2.0
@@ -270,3 +271,31 @@ def test_friction_lock_is_an_outcome_not_a_force():
     assert abs(gamma - np.degrees(-np.arctan(1.0 / MU))) < 0.1
     old = simulate(Finger(60, 0, 0.1), 0.1, 0.95, Options(lock="separate"))
     assert old.outcome != "friction_lock"
+
+
+def test_static_friction_holds_the_tip_longer():
+    """A stuck tip that may hold up to 1.5 mu breaks away later; the default (1) is the
+    single-coefficient model; a static coefficient below the kinetic one is refused."""
+    f = Finger(40, 45, 0.1)
+    base = simulate(f, 0.9, 0.42)
+    assert simulate(f, 0.9, 0.42, Options(static_friction=1.0)).max_force == base.max_force
+
+    def stuck_until(g):
+        return g.history.y[g.history.case == "tip_stick"].max()
+
+    held = simulate(f, 0.9, 0.42, Options(static_friction=1.5))
+    assert stuck_until(held) > stuck_until(base) + 0.01
+    assert held.max_force > base.max_force
+    with pytest.raises(ValueError, match="static_friction"):
+        Options(static_friction=0.5)
+
+
+def test_shipped_sweeps_have_almost_no_solver_failures():
+    """At most 0.01 % of the grasps of each shipped sweep end in solver failure."""
+    from grasplib.sweep import load_sweep
+
+    for name in ("length", "width"):
+        sw = load_sweep(name, recompute=False)
+        played = sw["outcome"] >= 0
+        share = (sw["outcome"] == OUTCOMES.index("solver_failure")).sum() / played.sum()
+        assert share <= 1e-4, f"{name}: {100 * share:.3f} % solver failures"
