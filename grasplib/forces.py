@@ -32,6 +32,7 @@ __all__ = [
     "force_readings",
     "reading_scores",
     "static_friction_scan",
+    "reference_agreement",
     "lock_gamma_deg",
     "lock_scan",
     "FAILURE_CAUSES",
@@ -99,6 +100,65 @@ def static_friction_scan(ratios: Sequence[float] = (1.0, 1.25, 1.5, 2.0, 3.0),
         out.append({"ratio": float(ratio), **scores, "range": float(np.mean(ranges)),
                     "rows": rows})
     return out
+
+
+def reference_agreement(phi1: Sequence[float], phi2: Sequence[float],
+                        k_ratios: Sequence[float] = (0.1, 1.0, 10.0),
+                        radii: Sequence[float] = RADII, *, mu: float = 2.0, dx: float = 0.1,
+                        dy: float = 0.0005, rel: float = 0.01,
+                        extrapolate: bool = True) -> dict:
+    """Every grasp of a design grid run by the engine and by :mod:`grasplib.reference`.
+
+    The grid is ``phi1 x phi2 x k_ratios x radii`` (degrees, ``l = 1``), each design at the
+    offsets ``x_c = 0, dx, ...`` up to ``x_box + r``; the reference steps the travel by ``dy``.
+    Its peak force has an error of order ``dy`` (it oversteps the events); with
+    ``extrapolate`` the reference force is the Richardson extrapolation from ``dy`` and
+    ``4 dy`` (``f(dy) + (f(dy) - f(4 dy)) / 3``), which removes that first-order error.
+
+    Returns
+    -------
+    dict
+        ``n`` grasps; ``differ``: one dict per grasp whose success verdicts differ
+        (``phi1, phi2, k_ratio, r, x_c, engine, reference``: outcome names); ``judged``: grasps
+        both call successes with a peak force above 1e-3; ``off``: those whose peak forces
+        differ by more than ``rel`` (relative), as dicts with both forces; ``max_rel``: the
+        largest relative force difference among ``judged``.
+    """
+    from .reference import reference_simulate
+
+    rows = []
+    for p1 in phi1:
+        for p2 in phi2:
+            x_box = math.cos(math.radians(p1)) + math.cos(math.radians(p1 + p2))
+            for k in k_ratios:
+                for r in radii:
+                    n = int(math.floor((max(x_box, 0.0) + r) / dx + 1e-9))
+                    rows += [(p1, p2, k, r, round(i * dx, 12)) for i in range(n + 1)]
+    a = np.array(rows, dtype=float).reshape(-1, 5)
+    res = simulate_batch(a[:, 0], a[:, 1], a[:, 2], mu, a[:, 3], a[:, 4])
+    names = res.outcome_names()
+    ref = [reference_simulate(*row[:3], mu, row[3], row[4], dy=dy) for row in rows]
+    r_success = np.array([d["success"] for d in ref], dtype=bool)
+    r_force = np.array([d["max_force"] for d in ref], dtype=float)
+    if extrapolate:
+        # the fixed-step peak converges linearly in dy: Richardson from dy and 4 dy
+        for i in np.nonzero(res.success & r_success)[0]:
+            coarse = reference_simulate(*rows[i][:3], mu, rows[i][3], rows[i][4], dy=4 * dy)
+            r_force[i] += (r_force[i] - coarse["max_force"]) / 3.0
+
+    def grasp(i):
+        return dict(zip(("phi1", "phi2", "k_ratio", "r", "x_c"), rows[i], strict=True))
+
+    differ = [{**grasp(i), "engine": str(names[i]), "reference": ref[i]["outcome"]}
+              for i in np.nonzero(res.success != r_success)[0]]
+    both = res.success & r_success
+    judged = both & (np.maximum(res.max_force, r_force) > 1e-3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d = np.abs(res.max_force - r_force) / np.maximum(r_force, 1e-3)
+    off = [{**grasp(i), "engine": float(res.max_force[i]), "reference": float(r_force[i])}
+           for i in np.nonzero(judged & (d > rel))[0]]
+    return {"n": len(rows), "differ": differ, "judged": int(judged.sum()), "off": off,
+            "max_rel": float(d[judged].max(initial=0.0))}
 
 
 def lock_gamma_deg(mu: float) -> float:

@@ -299,3 +299,16 @@ def test_shipped_sweeps_have_almost_no_solver_failures():
         played = sw["outcome"] >= 0
         share = (sw["outcome"] == OUTCOMES.index("solver_failure")).sum() / played.sum()
         assert share <= 1e-4, f"{name}: {100 * share:.3f} % solver failures"
+
+
+def test_reference_agreement_on_a_straight_design():
+    """The book's independent check on a small grid: every verdict agrees and the extrapolated
+    reference forces lie within 1 % (without extrapolation they do not: O(dy) error)."""
+    from grasplib.forces import reference_agreement
+
+    a = reference_agreement((45,), (0,), (0.1,), (0.5, 0.9), dx=0.1)
+    assert a["n"] == 20 + 24  # x_c = 0 .. x_box + r with x_box = 2 cos 45 deg
+    assert not a["differ"], a["differ"]
+    assert a["judged"] >= 4 and not a["off"], a["off"]
+    raw = reference_agreement((45,), (0,), (0.1,), (0.5, 0.9), dx=0.1, extrapolate=False)
+    assert raw["max_rel"] > a["max_rel"]
