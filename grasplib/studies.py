@@ -58,6 +58,7 @@ __all__ = [
     "test_mode",
     "study_sweep",
     "batch_ranges",
+    "MEASURES",
     "table_rows_batch",
     "variant_study",
     "Claim",
@@ -94,6 +95,8 @@ TOL_FORCE = 0.015
 #: "Near-optimal": within one contour (0.05) of a panel's best grasp range.
 NEAR = 0.05
 _EPS = 1e-9
+#: Measures of a table cell: grasp range, mean whole-grasp peak force, mean peak after breakaway
+MEASURES = ("x_c_max", "mean_force", "mean_force_free")
 
 
 def test_mode() -> bool:
@@ -139,7 +142,8 @@ def study_sweep(name: str, *, fast: bool | None = None) -> Sweep:
 def table_rows_batch(table: str, names: Sequence[str], *, dx: float = 0.01,
                      options: Options | None = None, rule: str = "largest",
                      k_ratio: float = 0.1, mu: float = 2.0,
-                     radii: Sequence[float] = RADII) -> list[Row]:
+                     radii: Sequence[float] = RADII,
+                     measures: Sequence[str] = ("x_c_max", "mean_force")) -> list[Row]:
     """Rows of Table 2, 3 or 4 for the configurations ``names``, solved as one batch.
 
     The same numbers as :func:`grasplib.tables.table_rows` (at ``dx = 0.01``), with the step,
@@ -165,23 +169,31 @@ def table_rows_batch(table: str, names: Sequence[str], *, dx: float = 0.01,
     radii : sequence of float
         Object radii in the table's unit; published values are attached only for the
         paper's three radii.
+    measures : sequence of str
+        Drawn from :data:`MEASURES`: the grasp range, the mean of the whole-grasp peak force
+        and the mean of the peak after breakaway (both force readings face the paper's force).
 
     Returns
     -------
     list of Row
-        Two rows (``x_c_max``, ``mean_force``) per configuration and radius (use
-        :func:`batch_ranges` for the underlying :class:`grasplib.GraspRange` objects).
+        One row per measure, configuration and radius (use :func:`batch_ranges` for the
+        underlying :class:`grasplib.GraspRange` objects).
     """
     return [row for row, _ in _table_batch(table, names, dx=dx, options=options, rule=rule,
-                                           k_ratio=k_ratio, mu=mu, radii=radii)]
+                                           k_ratio=k_ratio, mu=mu, radii=radii,
+                                           measures=measures)]
 
 
 def _table_batch(table: str, names: Sequence[str], *, dx: float = 0.01,
                  options: Options | None = None, rule: str = "largest", k_ratio: float = 0.1,
-                 mu: float = 2.0, radii: Sequence[float] = RADII
+                 mu: float = 2.0, radii: Sequence[float] = RADII,
+                 measures: Sequence[str] = ("x_c_max", "mean_force")
                  ) -> list[tuple[Row, GraspRange]]:
     if table not in ("table2", "table3", "table4"):
         raise ValueError(f"table must be table2, table3 or table4, got {table!r}")
+    for m in measures:
+        if m not in MEASURES:
+            raise ValueError(f"measures must be drawn from {MEASURES}, got {m!r}")
     fingers, rs, keys = [], [], []
     for name in names:
         phi1, phi2 = CONFIGURATIONS[name]
@@ -197,10 +209,13 @@ def _table_batch(table: str, names: Sequence[str], *, dx: float = 0.01,
     for (name, i, rn), gr in zip(keys, ranges, strict=True):
         phi1, phi2 = CONFIGURATIONS[name]
         pub = PUBLISHED.get(table, {}).get(name.rstrip("*"))
-        for j, (measure, value) in enumerate((("x_c_max", gr.x_c_max),
-                                              ("mean_force", gr.mean_force))):
+        values = {"x_c_max": gr.x_c_max, "mean_force": gr.mean_force,
+                  "mean_force_free": gr.mean_force_free}
+        for measure in measures:
+            j = 0 if measure == "x_c_max" else 1  # both force readings face the paper's force
             paper = pub[j][i] if pub is not None and published else None
-            out.append((Row(table, name, phi1, round(phi2, 2), rn, measure, value, paper), gr))
+            out.append((Row(table, name, phi1, round(phi2, 2), rn, measure, values[measure],
+                            paper), gr))
     return out
 
 
@@ -1050,7 +1065,7 @@ def comparison_table(rows: Sequence[Row], *, measure: str = "x_c_max",
     ----------
     rows : sequence of Row
         From :func:`table_rows_batch` or :func:`grasplib.tables.table_rows` (one table).
-    measure : {'x_c_max', 'mean_force'}
+    measure : {'x_c_max', 'mean_force', 'mean_force_free'}
         Which measure to show (one table per measure keeps the table narrow).
     box : mapping, optional
         Each configuration's bounding box in the table's unit (an extra column).
@@ -1064,8 +1079,8 @@ def comparison_table(rows: Sequence[Row], *, measure: str = "x_c_max",
     str
         HTML.
     """
-    if measure not in ("x_c_max", "mean_force"):
-        raise ValueError(f"measure must be x_c_max or mean_force, got {measure!r}")
+    if measure not in MEASURES:
+        raise ValueError(f"measure must be one of {MEASURES}, got {measure!r}")
     configs: dict[str, dict[float, Row]] = {}
     radii: list[float] = []
     for row in rows:
@@ -1077,7 +1092,8 @@ def comparison_table(rows: Sequence[Row], *, measure: str = "x_c_max",
     header = ["config", "φ1, φ2 (deg)"] + (["box (ours)"] if box else []) \
         + (["box (paper)"] if printed_box else [])
     header2 = [("", len(header))]
-    title = "(x_c)max" if measure == "x_c_max" else "mean force"
+    title = {"x_c_max": "(x_c)max", "mean_force": "mean force",
+             "mean_force_free": "after breakaway"}[measure]
     for r in radii:
         header2.append((f"{title}, r = {r:g}", 3))
         header += ["ours", "paper", "Δ"]

@@ -142,3 +142,18 @@ def test_scorecard_fast_runs_and_links_everything():
     assert len(claims) == sum(len(it.claims) for it in items)
     md = studies.scorecard_markdown(items)
     assert md.count("\n") == len(items) + 1
+
+
+def test_table_rows_carry_both_force_readings():
+    """measures=MEASURES adds the after-breakaway reading, compared with the same paper value;
+    it never exceeds the whole-grasp mean (the stuck states are a subset left out)."""
+    rows = studies.table_rows_batch("table3", ["B"], measures=studies.MEASURES)
+    assert len(rows) == 3 * 3  # three measures at the three radii
+    whole = {r.r: r for r in rows if r.measure == "mean_force"}
+    free = {r.r: r for r in rows if r.measure == "mean_force_free"}
+    for r, row in free.items():
+        assert row.paper == whole[r].paper
+        assert row.ours <= whole[r].ours + 1e-12
+    assert free[0.9].ours < 0.5 * whole[0.9].ours  # B at r/l = 0.9: the stuck tip sets the peak
+    with pytest.raises(ValueError, match="measures"):
+        studies.table_rows_batch("table3", ["B"], measures=("force",))
