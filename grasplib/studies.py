@@ -1006,12 +1006,13 @@ def _wrapping_table(header: Sequence[str], rows: Sequence[Sequence[str]], captio
 
 
 def html_table(header: Sequence[str], rows: Sequence[Sequence[object]],
-               caption: str | None = None, header2: Sequence[tuple[str, int]] | None = None
-               ) -> str:
+               caption: str | None = None, header2: Sequence[tuple[str, int]] | None = None,
+               wide_only: Sequence[int] = ()) -> str:
     """A plain HTML table. ``header2`` is an optional upper header row of ``(text, colspan)``.
 
     All cell text is HTML-escaped. Header cells wrap, so that a table of many narrow numeric
-    columns fits the text column.
+    columns fits the text column. The columns listed in ``wide_only`` (indices) carry the
+    class ``gb-wide-only``, which the book's style sheet hides on a phone-width screen.
 
     Parameters
     ----------
@@ -1023,6 +1024,8 @@ def html_table(header: Sequence[str], rows: Sequence[Sequence[object]],
         Table caption.
     header2 : sequence of (str, int), optional
         An upper header row of ``(text, colspan)``.
+    wide_only : sequence of int
+        Columns shown only on screens wider than a phone.
 
     Returns
     -------
@@ -1032,20 +1035,31 @@ def html_table(header: Sequence[str], rows: Sequence[Sequence[object]],
     esc = _html.escape
     td = f"{_TD};text-align:right"
     th = f"{td};vertical-align:bottom;white-space:normal"
+    hidden = set(wide_only)
+
+    def cls(i):
+        return ' class="gb-wide-only"' if i in hidden else ""
+
     out = [f'<table style="{_TABLE_CSS}">']
     if caption:
         out.append(f'<caption style="caption-side:top;text-align:left;font-weight:600">'
                    f"{esc(caption)}</caption>")
     out.append("<thead>")
     if header2:
-        out.append("<tr>" + "".join(
-            f'<th colspan="{n}" style="{th};text-align:center">{esc(t)}</th>'
-            for t, n in header2) + "</tr>")
-    out.append("<tr>" + "".join(f'<th style="{th}">{esc(h)}</th>' for h in header) + "</tr>")
+        cells, col = [], 0
+        for t, n in header2:
+            if not t and hidden:  # blank spans split per column, so a hidden one can go
+                cells += [f'<th{cls(col + j)} style="{th}"></th>' for j in range(n)]
+            else:
+                cells.append(f'<th colspan="{n}" style="{th};text-align:center">{esc(t)}</th>')
+            col += n
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    out.append("<tr>" + "".join(f'<th{cls(i)} style="{th}">{esc(h)}</th>'
+                                for i, h in enumerate(header)) + "</tr>")
     out.append("</thead><tbody>")
     for row in rows:
-        out.append("<tr>" + "".join(f'<td style="{td}">{esc(str(c))}</td>' for c in row)
-                   + "</tr>")
+        out.append("<tr>" + "".join(f'<td{cls(i)} style="{td}">{esc(str(c))}</td>'
+                                    for i, c in enumerate(row)) + "</tr>")
     out.append("</tbody></table>")
     return "".join(out)
 
@@ -1113,7 +1127,9 @@ def comparison_table(rows: Sequence[Row], *, measure: str = "x_c_max",
             line += [_fmt(c.ours), _fmt(c.paper) if c.paper is not None else "-",
                      "" if diff is None else f"{diff:+.2f}"]
         out.append(line)
-    return html_table(header, out, caption, header2)
+    # the bounding boxes are context, not the comparison: left out on a phone
+    boxes = list(range(2, 2 + bool(box) + bool(printed_box)))
+    return html_table(header, out, caption, header2, wide_only=boxes)
 
 
 # --------------------------------------------------------------------------- experiment
@@ -1132,7 +1148,10 @@ EXPERIMENT_COLUMNS = (
     "notes",           # free text
 )
 
-#: The template file shipped with the book (header only: no measurements are available).
+#: The template file shipped with the book, ``data/experiment_template.csv`` (header only: no
+#: measurements are available).
+#:
+#: :meta hide-value:
 EXPERIMENT_TEMPLATE = Path(__file__).resolve().parent.parent / "data" / "experiment_template.csv"
 
 
@@ -1181,7 +1200,7 @@ def load_experiment(path: str | os.PathLike | None = None) -> Experiment:
     Parameters
     ----------
     path : path-like, optional
-        The file (default: :data:`EXPERIMENT_TEMPLATE`).
+        The file (default: :data:`EXPERIMENT_TEMPLATE`, the template shipped in ``data/``).
 
     Returns
     -------

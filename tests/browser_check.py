@@ -320,6 +320,37 @@ def phone_menu(browser, path: Path) -> MenuReport:
     return report
 
 
+@dataclass
+class PhoneReport:
+    """How one page fits a phone (390 px): the document's width and the elements too wide."""
+
+    url: str
+    document_width: int = 0  # scrollWidth of the page: more than 390 means sideways scrolling
+    overflows: list[dict] = field(default_factory=list)  # as PageReport.overflows
+
+
+def phone_fit(browser, path: Path) -> PhoneReport:
+    """Open ``path`` at 390x844, wait for MathJax, and measure what does not fit."""
+    report = PhoneReport(url=path.resolve().as_uri())
+    context = browser.new_context(viewport=PHONE)
+    try:
+        context.route(
+            "**/*",
+            lambda r: r.continue_() if r.request.url.startswith(LOCAL_SCHEMES) else r.abort(),
+        )
+        page = context.new_page()
+        page.goto(report.url, wait_until="load")
+        redirect = _meta_refresh_target(path)
+        if redirect:
+            page.wait_for_url(redirect, wait_until="load", timeout=10_000)
+        _wait_for_mathjax(page, PageReport(url=report.url))
+        report.document_width = page.evaluate("() => document.documentElement.scrollWidth")
+        report.overflows = page.evaluate(_OVERFLOW_JS)
+    finally:
+        context.close()
+    return report
+
+
 def screenshot(path: Path, out: Path, full_page: bool = False, phone: bool = False) -> None:
     """Save a screenshot of ``path`` (after MathJax) to ``out``; at phone width, with the
     menu opened."""

@@ -11,7 +11,8 @@ already set in the environment, which is passed through unchanged.
 The browser checks need Debian's ``/usr/bin/chromium`` (the ``browser`` fixture of
 ``conftest.py``); without it they are skipped, or fail when ``CI=true``. Every page is opened
 at 1280x900 (external requests, JavaScript and console errors, MathJax, images, animations,
-outputs wider than the column) and at 390x844 (the menu opens on the chapter list).
+outputs wider than the column) and at 390x844 (the page fits without sideways scrolling, the
+menu opens on the chapter list).
 """
 
 from __future__ import annotations
@@ -256,6 +257,26 @@ def test_page_content_fits_column(reports, page):
         for o in r.overflows
     ]
     assert not lines, f"{page}: {len(lines)} element(s) too wide at 1280 px:\n" + "\n".join(
+        lines)
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_page_fits_a_phone(book_html, browser, page):
+    """At 390 px the page does not scroll sideways, and no output, table or displayed
+    equation is wider than the column (long output lines wrap, equations are split into
+    lines, tables shrink; see _static/graspbook.css)."""
+    path = book_html / page
+    if page in EXTRA_PAGES and not path.is_file():
+        pytest.skip(f"this build has no {page}")
+    r = browser_check.phone_fit(browser, path)
+    lines = [
+        f"  {o['element']} in #{o['section']}: {o['content_width']} px of content in "
+        f"{o['width']} px, {max(o['past_column'], 0)} px past the column; {o['text']!r}"
+        for o in r.overflows
+    ]
+    assert r.document_width <= browser_check.PHONE["width"], (
+        f"{page}: the page is {r.document_width} px wide at 390 px")
+    assert not lines, f"{page}: {len(lines)} element(s) too wide at 390 px:\n" + "\n".join(
         lines)
 
 
