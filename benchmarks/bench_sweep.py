@@ -11,7 +11,15 @@ checks that both give the same ``(x_c)_max`` for every configuration (mismatches
 never hidden), and extrapolates both to the full Figs 5-8 sweeps (link-length and width grids
 at 5 deg, 3 stiffness ratios, 3 radii) on 1 and 2 cores.
 
-Usage: ``python benchmarks/bench_sweep.py [--quick]`` (``--quick``: one configuration).
+It then times both on two sets of grasp ranges, each solved by the engine as one batch
+(:func:`grasplib.sweep.batch_ranges`): the four ranges named in the engine issue
+((25, 45, 0.1, 0.5), (40, 45, 0.1, 0.9), (45, 45, 0.1, 0.5), (45, 0, 0.1, 0.1) as
+``(phi1, phi2, k1/k2, r/l)``) and a seeded random sample of the design space (``--n``
+ranges, phi1 and phi2 uniform in [0, 90] deg, k1/k2 in {0.1, 1, 10}, r/l in {0.1, 0.5, 0.9}),
+and prints the CPU-time ratio reference / engine for each.
+
+Usage: ``python benchmarks/bench_sweep.py [--quick] [--n N] [--sets-only]`` (``--quick``: one
+configuration and a 5-range sample).
 """
 
 from __future__ import annotations
@@ -25,7 +33,7 @@ import numpy as np
 
 from grasplib.geometry import Finger
 from grasplib.reference import reference_grasp_range
-from grasplib.sweep import DATA_DIR, read_sweep, sweep_length
+from grasplib.sweep import DATA_DIR, batch_ranges, read_sweep, sweep_length
 
 MU = 2.0
 #: The subset: a (phi1, phi2) grid holding C = (5, 0), F = (45, 0), D = (45, 45) and A = (25, 45).
@@ -77,6 +85,38 @@ def time_reference(configs) -> tuple[float, float, dict]:
     return time.perf_counter() - t0, time.process_time() - c0, out
 
 
+#: (phi1, phi2, k_ratio, r) of the four ranges the engine issue measures
+ISSUE_SET = ((25.0, 45.0, 0.1, 0.5), (40.0, 45.0, 0.1, 0.9), (45.0, 45.0, 0.1, 0.5),
+             (45.0, 0.0, 0.1, 0.1))
+
+
+def random_set(n: int, seed: int = 0) -> list[tuple[float, float, float, float]]:
+    """``n`` random ``(phi1, phi2, k_ratio, r)`` of the design space (seeded)."""
+    rng = np.random.default_rng(seed)
+    return [(float(a), float(b), float(k), float(r)) for a, b, k, r in zip(
+        rng.uniform(0, 90, n), rng.uniform(0, 90, n), rng.choice([0.1, 1.0, 10.0], n),
+        rng.choice([0.1, 0.5, 0.9], n), strict=True)]
+
+
+def ratio_on(label: str, ranges) -> float:
+    """CPU seconds of the engine (one batch) and of the reference on ``ranges``; prints both,
+    the ratio and any range on which they disagree; returns the ratio."""
+    fingers = [Finger(a, b, k, MU) for a, b, k, _ in ranges]
+    c0 = time.process_time()
+    fast = batch_ranges(fingers, [r for *_, r in ranges])
+    t_fast = time.process_time() - c0
+    c0 = time.process_time()
+    ref = [reference_grasp_range(a, b, k, MU, r)["x_c_max"] for a, b, k, r in ranges]
+    t_ref = time.process_time() - c0
+    differ = [(c, g.x_c_max, x) for c, g, x in zip(ranges, fast, ref, strict=True)
+              if abs(g.x_c_max - x) > 1e-9]
+    print(f"{label}: {len(ranges)} grasp ranges; engine {t_fast:.2f} s CPU, reference "
+          f"{t_ref:.1f} s CPU: {t_ref / t_fast:.0f}x; (x_c)_max differs on {len(differ)}")
+    for c, a, b in differ:
+        print(f"  differs {c}: engine {a:.2f}, reference {b:.2f}")
+    return t_ref / t_fast
+
+
 def _fmt(seconds: float) -> str:
     if seconds < 120:
         return f"{seconds:.1f} s"
@@ -100,7 +140,15 @@ def measured_full_sweeps() -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one configuration (smoke run)")
+    parser.add_argument("--n", type=int, default=100, help="size of the random sample")
+    parser.add_argument("--sets-only", action="store_true",
+                        help="only the two sets of grasp ranges (skip the sweep subset)")
     args = parser.parse_args(argv)
+    if args.sets_only or not args.quick:
+        ratio_on("issue set", ISSUE_SET if not args.quick else ISSUE_SET[:1])
+        ratio_on("random sample", random_set(5 if args.quick else args.n))
+        if args.sets_only:
+            return 0
     grid = QUICK if args.quick else FULL
     configs = [(k, r, p1, p2) for k in grid["k_ratio"] for r in grid["r"]
                for p1 in grid["phi1"] for p2 in grid["phi2"]]

@@ -8,6 +8,7 @@ environments: grasper compliance and configuration optimization*.
 >>> g = simulate(f, r=0.5, x_c=0.3)
 """
 
+from .codes import Case, ContactKind, Event, Outcome
 from .geometry import Finger
 from .simulate import OUTCOMES, BatchResult, Grasp, History, Options, simulate, simulate_batch
 from .sweep import GraspRange, Sweep, grasp_range, load_sweep, sweep_length, sweep_width
@@ -29,5 +30,9 @@ __all__ = [
     "History",
     "BatchResult",
     "OUTCOMES",
+    "Outcome",
+    "Case",
+    "Event",
+    "ContactKind",
     "__version__",
 ]

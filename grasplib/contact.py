@@ -24,6 +24,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from .codes import Case, Event, labels
+
 __all__ = [
     "CASES",
     "EVENTS",
@@ -47,16 +49,13 @@ __all__ = [
 ]
 
 #: Contact-case names (index = code used in the arrays).
-CASES = ("tip_stick", "tip_slide", "link2", "joint2", "link1")
-TS, TK, L2, J2, L1 = range(5)
+CASES = labels(Case)
+TS, TK, L2, J2, L1 = Case
 
-#: Event names (index = code); 0 means no event. Lower codes win at coincident events.
-EVENTS = (
-    "none", "slip", "pull", "separate", "limit", "two_point",
-    "to_link2", "to_joint2", "to_tip_slide", "slid_off", "to_link1", "wrap_ok", "fold", "lock",
-)
+#: Event names (index = code, see :class:`grasplib.codes.Event`); 0 means no event.
+EVENTS = labels(Event)
 (E_NONE, E_SLIP, E_PULL, E_SEPARATE, E_LIMIT, E_TWO_POINT,
- E_TO_L2, E_TO_J2, E_TO_TK, E_SLID_OFF, E_TO_L1, E_WRAP_OK, E_FOLD, E_LOCK) = range(14)
+ E_TO_L2, E_TO_J2, E_TO_TK, E_SLID_OFF, E_TO_L1, E_WRAP_OK, E_FOLD, E_LOCK) = Event
 
 HALF_PI = 0.5 * np.pi
 TWO_POINT_TOL = 1e-10
@@ -111,6 +110,10 @@ class Eval:
     fR: np.ndarray
     event: np.ndarray
     branch: np.ndarray
+    #: distance from the nearest event, dimensionless (lengths / l, forces * l / k2, angles
+    #: in rad), clipped to [-1, 1]: positive where no event is triggered, <= 0 where one is;
+    #: continuous for the continuous events, so a root finder can locate them
+    margin: np.ndarray
 
 
 def _wrap(a):
@@ -136,6 +139,30 @@ def at_limit(q1, q2, l, rule="face"):
     if rule == "face":
         flat = flat | (np.sin(q1) + np.sin(q2) < 0.0) | (q1 > HALF_PI)
     return flat
+
+
+def limit_margin(q1, q2, rule="face"):
+    """Signed clearance from the deflection limit of :func:`at_limit` (negative beyond it):
+    ``q1`` (rad), the tip height over the face (units of ``l``) and ``pi/2 - q1``."""
+    m = q1
+    if rule == "face":
+        m = np.minimum(np.minimum(m, np.sin(q1) + np.sin(q2)), HALF_PI - q1)
+    return m
+
+
+def link1_margin(q1, cx, cy, r, l):
+    """Signed clearance of :func:`link1_penetrates` in units of ``l`` (negative: two-point
+    contact; 1 where the foot of the centre lies outside the link)."""
+    d = -cx * np.sin(q1) + cy * np.cos(q1)
+    t = cx * np.cos(q1) + cy * np.sin(q1)
+    inside = (t >= 0.0) & (t <= l)
+    return np.where(inside, (np.abs(d) - (r - TWO_POINT_TOL * l)) / l, 1.0)
+
+
+def _margin(*parts):
+    """Smallest of the event clearances, clipped to [-1, 1] (NaN stays NaN)."""
+    with np.errstate(invalid="ignore"):
+        return np.clip(np.minimum.reduce(np.broadcast_arrays(*parts)), -1.0, 1.0)
 
 
 def link1_penetrates(q1, cx, cy, r, l):
@@ -379,7 +406,11 @@ def _eval_tip_stick(p, y, aux, opts):
     ev[slip] = E_SLIP
     ev[pull] = E_PULL
     fR = np.hypot(fN, fT)
-    return Eval(ok, aux["u"], q1, q2, px, py, alpha, fN, fT, fR, ev, aux["sigma"])
+    with np.errstate(invalid="ignore"):  # inf - inf where the stuck state is singular
+        cone = (mu * fN - np.abs(fT)) * p.l / p.k2
+    margin = _margin(s2, link1_margin(q1, p.xc, cy, p.r, p.l), limit_margin(q1, q2, opts.limit),
+                     cone)
+    return Eval(ok, aux["u"], q1, q2, px, py, alpha, fN, fT, fR, ev, aux["sigma"], margin)
 
 
 def _tip_slide_events(p, y, q1, q2, alpha, fN, opts):
@@ -409,7 +440,10 @@ def _eval_tip_slide(p, y, aux, opts):
     fT = sigma * p.mu * fN
     ev = _tip_slide_events(p, y, q1, q2, alpha, fN, opts)
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
-    return Eval(ok, alpha, q1, q2, px, py, alpha, fN, fT, fR, ev, sigma)
+    rel = _wrap(q2 - alpha)
+    margin = _margin(np.cos(rel), np.sin(rel), link1_margin(q1, p.xc, p.y0 - y, p.r, p.l),
+                     limit_margin(q1, q2, opts.limit), fN * p.l / p.k2)
+    return Eval(ok, alpha, q1, q2, px, py, alpha, fN, fT, fR, ev, sigma, margin)
 
 
 def _eval_link2(p, y, aux, opts):
@@ -450,7 +484,9 @@ def _eval_link2(p, y, aux, opts):
     near = s < 0.05 * p.l
     branch = np.where(near, elbow_branch(q1, p.xc, cy), 0.0)
     u = np.where(near, s, q1)
-    return Eval(ok, u, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev, branch)
+    margin = _margin((p.l - s) / p.l, s / p.l, link1_margin(q1, p.xc, cy, p.r, p.l),
+                     limit_margin(q1, q2, opts.limit), fN * p.l / p.k2)
+    return Eval(ok, u, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev, branch, margin)
 
 
 def _eval_joint2(p, y, aux, opts):
@@ -469,12 +505,17 @@ def _eval_joint2(p, y, aux, opts):
     # a small dead band at the vertex keeps a contact arriving from one link from bouncing
     # straight back onto it (a straight joint, where both tests meet)
     band = 1e-6 * p.l
-    ev[dx * np.cos(q2) + dy * np.sin(q2) > band] = E_TO_L2
-    ev[dx * np.cos(q1) + dy * np.sin(q1) < -band] = E_TO_L1
+    along2 = dx * np.cos(q2) + dy * np.sin(q2)
+    along1 = dx * np.cos(q1) + dy * np.sin(q1)
+    ev[along2 > band] = E_TO_L2
+    ev[along1 < -band] = E_TO_L1
     ev[at_limit(q1, q2, p.l, opts.limit)] = E_LIMIT
     ev[fN < 0.0] = E_SEPARATE
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
-    return Eval(ok, aux["u"], q1, q2, j2x, j2y, alpha, fN, p.mu * fN, fR, ev, aux["sigma"])
+    margin = _margin((band - along2) / p.l, (along1 + band) / p.l,
+                     limit_margin(q1, q2, opts.limit), fN * p.l / p.k2)
+    return Eval(ok, aux["u"], q1, q2, j2x, j2y, alpha, fN, p.mu * fN, fR, ev, aux["sigma"],
+                margin)
 
 
 def _eval_link1(p, y, aux, opts):
@@ -491,14 +532,23 @@ def _eval_link1(p, y, aux, opts):
     ok &= np.isfinite(fN)
     fR = np.abs(fN) * (np.hypot(1.0, p.mu) if opts.link1_force == "kinetic" else 1.0)
     ev = np.zeros(y.shape, dtype=np.int8)
+    # the wrap test and link 2 meeting the object are yes/no tests: clearance -1 or 1
+    discrete = np.zeros(y.shape, dtype=bool)
     if opts.link1 == "repeat":
-        ev[wrap_test(q1, p.xc, cy, p.r, p.l, "tip")] = E_WRAP_OK
+        wrap = wrap_test(q1, p.xc, cy, p.r, p.l, "tip")
+        ev[wrap] = E_WRAP_OK
+        discrete |= wrap
     ev[a1 > p.l] = E_TO_L2
-    ev[link2_penetrates(q1, q2, p.xc, cy, p.r, p.l) & (a1 <= p.l)] = E_TWO_POINT
+    meets = link2_penetrates(q1, q2, p.xc, cy, p.r, p.l) & (a1 <= p.l)
+    ev[meets] = E_TWO_POINT
+    discrete |= meets
     ev[at_limit(q1, q2, p.l, opts.limit)] = E_LIMIT
     ev[th1 > 0.0] = E_SEPARATE
     px, py = a1 * np.cos(q1), a1 * np.sin(q1)
-    return Eval(ok, aux["u"], q1, q2, px, py, q1, fN, p.mu * fN, fR, ev, aux["sigma"])
+    margin = _margin(np.where(discrete, -1.0, 1.0), (p.l - a1) / p.l,
+                     limit_margin(q1, q2, opts.limit), -th1)
+    return Eval(ok, aux["u"], q1, q2, px, py, q1, fN, p.mu * fN, fR, ev, aux["sigma"],
+                margin)
 
 
 _EVALUATORS = (_eval_tip_stick, _eval_tip_slide, _eval_link2, _eval_joint2, _eval_link1)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._checks import check_positive, check_range
+from .codes import ContactKind, labels
 
 __all__ = [
     "Finger",
@@ -33,8 +34,8 @@ __all__ = [
 ]
 
 #: Names of the first-contact kinds returned by :func:`first_contact` (index = code).
-CONTACT_KINDS = ("none", "link1", "tip", "link2", "joint2", "outside")
-K_NONE, K_LINK1, K_TIP, K_LINK2, K_JOINT2, K_OUTSIDE = range(6)
+CONTACT_KINDS = labels(ContactKind)
+K_NONE, K_LINK1, K_TIP, K_LINK2, K_JOINT2, K_OUTSIDE = ContactKind
 
 
 def forward_kinematics(q1, q2, l=1.0):

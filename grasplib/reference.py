@@ -32,20 +32,16 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import root
 
+from .codes import Outcome
+
 __all__ = ["reference_simulate", "reference_grasp_range", "OUTCOMES", "FIRST_CONTACTS"]
 
-OUTCOMES = (
-    "enveloping",
-    "not_enveloping",
-    "link1_wrap_failed",
-    "deflection_limit",
-    "no_contact",
-    "outside",
-    "slid_off",
-    "escaped",
-    "max_travel",
-    "solver_failure",
-)
+#: Outcomes this implementation reports (labels of :class:`grasplib.codes.Outcome`; a
+#: successful link-1 wrap is reported as ``enveloping``).
+OUTCOMES = tuple(o.label for o in (
+    Outcome.ENVELOPING, Outcome.NOT_ENVELOPING, Outcome.LINK1_WRAP_FAILED,
+    Outcome.DEFLECTION_LIMIT, Outcome.NO_CONTACT, Outcome.OUTSIDE, Outcome.SLID_OFF,
+    Outcome.ESCAPED, Outcome.MAX_TRAVEL, Outcome.SOLVER_FAILURE))
 FIRST_CONTACTS = ("tip", "link2", "link1", "joint2", "none")
 
 L = 1.0  # link length
@@ -404,7 +400,7 @@ class _Grasp:
         q1, _, _, tip = _kinematics(self.sol.th1, self.sol.th2, self.phi1, self.phi2)
         self.cases.append(name)
         ok = _enclosure_ok(q1, _alpha_of(tip, self.c))
-        self.outcome = "enveloping" if ok else "not_enveloping"
+        self.outcome = Outcome.ENVELOPING.label if ok else Outcome.NOT_ENVELOPING.label
 
     # -- contact start (first contact and re-contact after separation) --------------------
 
@@ -413,12 +409,12 @@ class _Grasp:
         y_max = math.inf if initial else self.yc
         cand = _first_contact(self.phi1, self.phi2, self.r, self.x_c, y_max)
         if cand is None:
-            self.outcome = "no_contact" if initial else "escaped"
+            self.outcome = Outcome.NO_CONTACT.label if initial else Outcome.ESCAPED.label
             return
         if not initial:
             self.y += self.yc - cand.y
             if self.y > self.max_travel:
-                self.outcome = "max_travel"
+                self.outcome = Outcome.MAX_TRAVEL.label
                 return
         self.yc = cand.y
         q1, q2, j2, tip = _kinematics(0.0, 0.0, self.phi1, self.phi2)
@@ -436,13 +432,13 @@ class _Grasp:
         if initial:
             self.first_contact = names[f]
         if f in ("L1_outer", "L2_outer", "O"):
-            self.outcome = "outside"
+            self.outcome = Outcome.OUTSIDE.label
             return
         if f == "tip" and _dot(_sub(c, j2), _normal(q2)) <= 0.0:
-            self.outcome = "outside"
+            self.outcome = Outcome.OUTSIDE.label
             return
         if f == "J2" and (_dot(c, _normal(q1)) <= 0.0 or _dot(_sub(c, j2), _normal(q2)) <= 0.0):
-            self.outcome = "outside"
+            self.outcome = Outcome.OUTSIDE.label
             return
         if f == "L1":
             sol = _Sol("L1", 0.0, 0.0, 0.0, alpha=q1, s=_dot(c, _unit(q1)))
@@ -458,7 +454,7 @@ class _Grasp:
     def _separate(self) -> None:
         """Separation (6.6): finger back to rest, search the next contact below."""
         if _rest_overlaps(self.phi1, self.phi2, self.c, self.r):
-            self.outcome = "outside"
+            self.outcome = Outcome.OUTSIDE.label
             return
         self.cases.append("free")
         self.sol = None
@@ -477,7 +473,7 @@ class _Grasp:
             return
         self._record(sol)
         if q1 < 0.0:
-            self.outcome = "deflection_limit"
+            self.outcome = Outcome.DEFLECTION_LIMIT.label
             return
         a1 = sol.s
         if a1 <= L:
@@ -489,10 +485,11 @@ class _Grasp:
             self._enter(_Sol("L2", sol.th1, 0.0, max(sol.fn, 0.0), alpha=q2, s=0.0))
             return
         if a1 < 0.0:
-            self.outcome = "outside"
+            self.outcome = Outcome.OUTSIDE.label
             return
         # An L1 state always begins here (it never survives its first step): test 7.1.
-        self.outcome = "enveloping" if _link1_test(q1, j2, c, self.r) else "link1_wrap_failed"
+        wraps = _link1_test(q1, j2, c, self.r)
+        self.outcome = (Outcome.ENVELOPING if wraps else Outcome.LINK1_WRAP_FAILED).label
 
     def _events_L2(self, sol: _Sol, contact_start: bool) -> None:  # noqa: N802
         c = self.c
@@ -502,7 +499,7 @@ class _Grasp:
         self._record(sol)
         q1, q2, j2, _ = _kinematics(sol.th1, sol.th2, self.phi1, self.phi2)
         if q1 < 0.0:
-            self.outcome = "deflection_limit"
+            self.outcome = Outcome.DEFLECTION_LIMIT.label
             return
         if sol.s < 0.0:
             self._enter(_Sol("J2", sol.th1, 0.0, sol.fn, alpha=_alpha_of(j2, c)))
@@ -522,18 +519,18 @@ class _Grasp:
         self._record(sol)
         q1, q2, j2, _ = _kinematics(sol.th1, 0.0, self.phi1, self.phi2)
         if q1 < 0.0:
-            self.outcome = "deflection_limit"
+            self.outcome = Outcome.DEFLECTION_LIMIT.label
             return
         d = _sub(c, j2)
         if _dot(d, _unit(q1)) < 0.0:
             if _dot(c, _normal(q1)) <= 0.0:
-                self.outcome = "outside"
+                self.outcome = Outcome.OUTSIDE.label
                 return
             self._enter(_Sol("L1", sol.th1, 0.0, sol.fn, alpha=q1, s=_dot(c, _unit(q1))))
             return
         if _dot(d, _unit(q2)) > 0.0:
             if _dot(d, _normal(q2)) <= 0.0:
-                self.outcome = "outside"
+                self.outcome = Outcome.OUTSIDE.label
                 return
             self._enter(_Sol("L2", sol.th1, 0.0, sol.fn, alpha=q2, s=0.0))
 
@@ -574,7 +571,7 @@ class _Grasp:
         self._record(sol)
         q1, q2, _, _ = _kinematics(sol.th1, sol.th2, self.phi1, self.phi2)
         if q1 < 0.0:
-            self.outcome = "deflection_limit"
+            self.outcome = Outcome.DEFLECTION_LIMIT.label
             return
         d1, _ = _segment_distance(c, (0.0, 0.0), q1)
         if d1 < self.r - PEN_TOL:
@@ -591,7 +588,7 @@ class _Grasp:
         self._record(sol)
         q1, q2, _, _ = _kinematics(sol.th1, sol.th2, self.phi1, self.phi2)
         if q1 < 0.0:
-            self.outcome = "deflection_limit"
+            self.outcome = Outcome.DEFLECTION_LIMIT.label
             return
         d1, _ = _segment_distance(c, (0.0, 0.0), q1)
         if d1 < self.r - PEN_TOL:
@@ -601,7 +598,7 @@ class _Grasp:
             self._enter(_Sol("L2", sol.th1, sol.th2, sol.fn, alpha=q2, s=L))
             return
         if math.cos(q2 - sol.alpha) < 0.0:
-            self.outcome = "slid_off"
+            self.outcome = Outcome.SLID_OFF.label
 
     # -- one travel step ------------------------------------------------------------------
 
@@ -624,7 +621,7 @@ class _Grasp:
         self._start_contact(initial=True)
         while self.outcome is None:
             if self.y + self.dy > self.max_travel:
-                self.outcome = "max_travel"
+                self.outcome = Outcome.MAX_TRAVEL.label
                 break
             self.y += self.dy
             self.yc -= self.dy
@@ -632,7 +629,7 @@ class _Grasp:
             try:
                 sol = self._solve_current()
             except _SolverFailure:
-                self.outcome = "solver_failure"
+                self.outcome = Outcome.SOLVER_FAILURE.label
                 break
             self.sol = sol
             self._events(sol)
@@ -692,7 +689,7 @@ def reference_simulate(
     th1 = math.degrees(sol.th1) if sol is not None else 0.0
     th2 = math.degrees(sol.th2) if sol is not None else 0.0
     return {
-        "success": g.outcome == "enveloping",
+        "success": g.outcome == Outcome.ENVELOPING.label,
         "outcome": g.outcome,
         "first_contact": g.first_contact,
         "max_force": g.f_max * L / k_t,

@@ -1,28 +1,42 @@
 """Quasi-static travel of the robot into the object: one grasp, or many grasps as arrays.
 
-The engine (:func:`simulate_batch`) advances every grasp of a batch together. Each grasp
-follows its equilibrium branch by continuation in the travel ``y`` (adaptive steps, Newton from
-the previous solution) and locates events -- a case change, two-point contact, the deflection
-limit, separation -- by bisection on ``y`` down to ``Options.event_tol``. One loop iteration
-performs one vectorised solve per contact case for the whole batch, whatever mode
-(stepping, bracketing an event, firing it) each grasp is in.
+How the engine works
+--------------------
+:func:`simulate_batch` advances every grasp of a batch together (class ``_Engine``). Each
+grasp is in one contact case (:class:`grasplib.codes.Case`) and one mode: *stepping* (advance
+``y`` by ``h``), *bracketing* an event, or *firing* it. One loop iteration makes, per contact
+case, one vectorised call of :func:`grasplib.contact.evaluate` for all grasps in that case,
+whatever their mode; ``_iterate`` then moves each grasp on:
 
-A solve counts as the continuation of the previous equilibrium only if no link angle and not
-the contact point on the object moved by more than ``Options.max_turn_deg``; otherwise the
-step is retried shorter. What persists down to the event tolerance is a fold: the finger snaps
-(link 2 turning about its tangency, a sliding tip slipping along the object) to the next state,
-recorded as a ``fold`` event. The peak force between steps is located by parabolic
-interpolation, so it does not depend on where the steps fall.
+* a solve counts as the continuation of the previous equilibrium only if no link angle and
+  not the contact point on the object moved by more than ``Options.max_turn_deg``; steps grow
+  (doubling, up to ``Options.max_step``) only where state and force change little;
+* every solve reports the event it triggers and its clearance from the nearest event
+  (``Eval.margin``); a step that triggers one opens a bracket, narrowed by regula falsi
+  (Illinois) on the clearance, or by bisection where the far end has no equilibrium, down to
+  ``Options.event_tol``;
+* ``fire`` takes the state at the event and dispatches it through ``_HANDLERS`` (events that
+  end the grasp outright are in ``_ENDS``); a branch without equilibrium however short the
+  step is a fold: ``branch_end`` snaps the finger (link 2 turning about its tangency, a
+  sliding tip slipping along the object) to the next state, recorded as a ``fold`` event.
+
+A new contact case is a function in :mod:`grasplib.contact` (its equations, events and
+clearances) and an entry in :class:`grasplib.codes.Case`; a new event is a code in
+:class:`grasplib.codes.Event`, its test and clearance in the case that raises it, and a handler
+in ``_HANDLERS``. The peak force between steps is located by parabolic interpolation, so it
+does not depend on where the steps fall.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from . import contact as C
 from ._checks import check_array_range, check_positive, check_range
+from .codes import Outcome, labels
 from .geometry import (
     CONTACT_KINDS,
     K_JOINT2,
@@ -49,27 +63,12 @@ __all__ = [
     "continue_travel",
 ]
 
-#: Why a grasp ended (index = code in :class:`BatchResult`).
-OUTCOMES = (
-    "running",
-    "enveloping",         # two-point contact that encloses > 180 deg: success
-    "link1_wrap",         # link-1 contact, actuating joint 2 encloses the object: success
-    "not_enveloping",     # two-point contact that does not enclose the object
-    "link1_wrap_failed",  # link-1 contact, actuating joint 2 does not enclose it
-    "deflection_limit",   # link 1 pushed flat (phi1 + theta1 = 0)
-    "no_contact",         # the object misses the finger
-    "outside",            # the object meets the outer side of the finger
-    "slid_off",           # the object slid off the tip
-    "escaped",            # the contact separated and nothing else is met
-    "max_travel",         # no decision within Options.max_travel
-    "jammed",             # contact at the tip with no consistent state: the robot stalls
-    "friction_lock",      # link-2 contact locked at joint 2: the force diverges, robot stalls
-    "solver_failure",     # an equilibrium could not be found (never a silent number)
-)
+#: Why a grasp ended (index = code in :class:`BatchResult`; see :class:`grasplib.codes.Outcome`).
+OUTCOMES = labels(Outcome)
 (O_RUNNING, O_ENVELOPING, O_LINK1_WRAP, O_NOT_ENVELOPING, O_WRAP_FAILED, O_LIMIT,
  O_NO_CONTACT, O_OUTSIDE, O_SLID_OFF, O_ESCAPED, O_MAX_TRAVEL, O_JAMMED, O_LOCKED,
- O_SOLVER_FAILURE) = range(14)
-SUCCESS_OUTCOMES = ("enveloping", "link1_wrap")
+ O_SOLVER_FAILURE) = Outcome
+SUCCESS_OUTCOMES = (Outcome.ENVELOPING.label, Outcome.LINK1_WRAP.label)
 
 _CHOICES = {
     "enclosure": ("tip", "contact", "none"),
@@ -248,6 +247,23 @@ _AUX = ("u", "sigma", "psx", "psy", "ys", "alpha_s")
 _MODE_STEP, _MODE_BRACKET, _MODE_FIRE = 0, 1, 2
 
 
+#: Events that end the grasp outright, with the outcome they give.
+_ENDS = {C.E_LIMIT: O_LIMIT, C.E_SLID_OFF: O_SLID_OFF, C.E_WRAP_OK: O_LINK1_WRAP}
+#: Every other event and the :class:`_Engine` method that handles it. A new event: a code in
+#: :class:`grasplib.codes.Event`, its test in the contact case that raises it, a line here.
+_HANDLERS = {
+    C.E_TWO_POINT: "_on_two_point",
+    C.E_SLIP: "_on_slip",
+    C.E_PULL: "_on_pull",
+    C.E_TO_L2: "_on_to_link2",
+    C.E_TO_J2: "_on_to_joint2",
+    C.E_TO_TK: "_on_to_tip_slide",
+    C.E_TO_L1: "_on_to_link1",
+    C.E_LOCK: "_on_lock",
+    C.E_SEPARATE: "_on_separate",
+}
+
+
 class _Engine:
     """Vectorised quasi-static travel of a batch of grasps (internal)."""
 
@@ -265,6 +281,13 @@ class _Engine:
         self.mode = np.zeros(n, dtype=np.int8)
         self.y = np.zeros(n)
         self.yb = np.zeros(n)
+        # event location: the event clearance (Eval.margin) at both ends of the bracket
+        # [y, yb], as weighted by the Illinois rule, which end moved last (-1 y, +1 yb), and
+        # whether the next trial is a bisection (the last secant step did not halve it)
+        self.ga = np.full(n, np.nan)
+        self.gb = np.full(n, np.nan)
+        self.side = np.zeros(n, dtype=np.int8)
+        self.bisect = np.zeros(n, dtype=bool)
         self.h = np.full(n, self.h0)
         self.aux = {k: np.zeros(n) for k in _AUX}
         self.fmax = np.zeros(n)
@@ -316,9 +339,10 @@ class _Engine:
         """Record states (only when a history was asked for)."""
         if not self.record or idx.size == 0:
             return
-        self.rows.append((idx.copy(), y.copy(), ev.q1.copy(), ev.q2.copy(), np.asarray(case),
-                          ev.px.copy(), ev.py.copy(), ev.alpha.copy(), ev.fN.copy(),
-                          ev.fT.copy(), ev.fR.copy(), np.asarray(event_codes)))
+        self.rows.append(_Row(idx.copy(), y.copy(), ev.q1.copy(), ev.q2.copy(),
+                              np.asarray(case), ev.px.copy(), ev.py.copy(), ev.alpha.copy(),
+                              ev.fN.copy(), ev.fT.copy(), ev.fR.copy(),
+                              np.asarray(event_codes)))
 
     def _accept(self, idx, y, ev, mask):
         sel = idx[mask]
@@ -328,6 +352,7 @@ class _Engine:
         self.q1[sel], self.q2[sel] = ev.q1[mask], ev.q2[mask]
         self.alpha[sel], self.f_last[sel] = ev.alpha[mask], ev.fR[mask]
         self.fn_last[sel] = ev.fN[mask]
+        self.ga[sel] = ev.margin[mask]
         self._record_force(sel, ev.fR[mask])
         self._peak(sel, y[mask], ev.fR[mask])
         self.steps[sel] += 1
@@ -435,8 +460,24 @@ class _Engine:
 
     # -- events ----------------------------------------------------------------------------
     def fire(self, idx, y, ev):
-        """Apply the events ``ev.event`` found at travel ``y`` (state ``ev``)."""
-        p = self.p
+        """Apply the events ``ev.event`` found at travel ``y`` (state ``ev``).
+
+        The state at the event becomes the current one; then each event goes to its handler
+        in :attr:`_HANDLERS` (events that end the grasp outright are in :data:`_ENDS`).
+        """
+        self._arrive(idx, y, ev)
+        code = self._classify(idx, y, ev)
+        case = self.case[idx]
+        cy = self.p.y0[idx] - y
+        for event, outcome in _ENDS.items():
+            self._finish(idx[code == event], outcome)
+        for event, name in _HANDLERS.items():
+            m = code == event
+            if m.any():
+                getattr(self, name)(idx[m], y[m], _take_eval(ev, m), case[m], cy[m])
+
+    def _arrive(self, idx, y, ev):
+        """Take the state at an event as the current one (a new smooth stretch starts)."""
         self.y[idx] = y
         self.q1[idx], self.q2[idx] = ev.q1, ev.q2
         self.alpha[idx], self.f_last[idx] = ev.alpha, np.where(ev.ok, ev.fR, 0.0)
@@ -449,6 +490,11 @@ class _Engine:
         self.mode[idx] = _MODE_STEP
         self.h[idx] = self.h0
         self._new_stretch(idx)
+
+    def _classify(self, idx, y, ev):
+        """The events as they are handled: a separation through infinity is the friction
+        lock; a link-2/tip hand-over straight back is a corner (handled here, no event)."""
+        p = self.p
         # a link-2 normal force that changes sign through infinity, not through zero, is the
         # friction lock (both levers of the contact force vanish): the robot stalls
         lock = ((ev.event == C.E_SEPARATE) & (self.case[idx] == C.L2)
@@ -457,7 +503,6 @@ class _Engine:
         self._log(idx, y, self.case[idx], ev, ev.event)
         code = ev.event
         case = self.case[idx]
-        cy = p.y0[idx] - y
         touch = (code == C.E_TO_L2) & (case == C.TS)
         self.y_touch[idx[touch]] = y[touch]
         self.q_touch[:, idx[touch]] = ev.q1[touch], ev.q2[touch]
@@ -467,74 +512,62 @@ class _Engine:
         if back.any():
             self._corner(idx[back], y[back], ev.q1[back], ev.q2[back])
             code = np.where(back, C.E_NONE, code)
+        return code
 
-        self._finish(idx[code == C.E_LIMIT], O_LIMIT)
-        self._finish(idx[code == C.E_SLID_OFF], O_SLID_OFF)
-        self._finish(idx[code == C.E_WRAP_OK], O_LINK1_WRAP)
+    # -- event handlers (see _HANDLERS): grasps idx, travel y, their states ev, cases, centre
+    # heights cy -------------------------------------------------------------------------------
+    def _on_two_point(self, idx, y, ev, case, cy):
+        self._two_point(idx, ev.q1, ev.q2, ev.px, ev.py, cy, on_link2=case == C.L2)
 
-        m = code == C.E_TWO_POINT
-        if m.any():
-            self._two_point(idx[m], ev.q1[m], ev.q2[m], ev.px[m], ev.py[m], cy[m],
-                            on_link2=case[m] == C.L2)
+    def _on_slip(self, idx, y, ev, case, cy):
+        """The stuck tip breaks away: slide, from the stuck state or after the snap."""
+        sigma = np.where(ev.fT >= 0.0, 1.0, -1.0)
+        z = self._z(idx, ev.q1, ev.q2, ev.alpha, ev.fN)
+        if self.opts.breakaway == "snap":
+            z_new, ok = C.solve_tip_slide_from_rest(self.p.take(idx), y, ev.alpha, sigma,
+                                                    self.opts.eq5)
+            z = np.where(ok[:, None], z_new, z)
+        self._to_tip_slide(idx, z, sigma)
 
-        m = code == C.E_SLIP
-        if m.any():
-            sel = idx[m]
-            sigma = np.where(ev.fT[m] >= 0.0, 1.0, -1.0)
-            z = self._z(sel, ev.q1[m], ev.q2[m], ev.alpha[m], ev.fN[m])
-            if self.opts.breakaway == "snap":
-                z_new, ok = C.solve_tip_slide_from_rest(
-                    p.take(sel), y[m], ev.alpha[m], sigma, self.opts.eq5)
-                z = np.where(ok[:, None], z_new, z)
-            self._to_tip_slide(sel, z, sigma)
+    def _on_pull(self, idx, y, ev, case, cy):
+        self._pull(idx, y, ev)
 
-        m = code == C.E_PULL
-        if m.any():
-            self._pull(idx[m], y[m], _take_eval(ev, m))
-
-        m = code == C.E_TO_L2
-        if m.any():
-            sel, q1 = idx[m], ev.q1[m]
-            j2 = case[m] == C.J2
-            if j2.any():
-                cyj = cy[m][j2]
-                dx = p.xc[sel[j2]] - p.l[sel[j2]] * np.cos(q1[j2])
-                dy = cyj - p.l[sel[j2]] * np.sin(q1[j2])
-                q2 = ev.q2[m][j2]
-                outer = -dx * np.sin(q2) + dy * np.cos(q2) <= 0.0
-                self._finish(sel[j2][outer], O_OUTSIDE)
-            live = self.outcome[sel] == O_RUNNING
-            from_tip = np.isin(case[m], (C.TS, C.TK))
-            s0 = np.where(from_tip, p.l[sel], 0.0)
-            self._enter_link2(sel[live], q1[live], s0[live])
-
-        m = code == C.E_TO_J2
-        if m.any():
-            self._enter_joint2(idx[m], ev.q1[m])
-
-        m = code == C.E_TO_TK
-        if m.any():
-            z = self._z(idx[m], ev.q1[m], ev.q2[m], ev.q2[m], ev.fN[m])
-            self._to_tip_slide(idx[m], z, np.ones(m.sum()))
-
-        m = code == C.E_TO_L1
-        if m.any():
-            sel = idx[m]
-            outer = -p.xc[sel] * np.sin(ev.q1[m]) + cy[m] * np.cos(ev.q1[m]) <= 0.0
+    def _on_to_link2(self, idx, y, ev, case, cy):
+        """The contact moves onto link 2 (from the tip, or from the joint-2 vertex)."""
+        p = self.p
+        j2 = case == C.J2
+        if j2.any():
+            # off the vertex onto the outer side of link 2: the object is outside the finger
+            sel = idx[j2]
+            dx = p.xc[sel] - p.l[sel] * np.cos(ev.q1[j2])
+            dy = cy[j2] - p.l[sel] * np.sin(ev.q1[j2])
+            outer = -dx * np.sin(ev.q2[j2]) + dy * np.cos(ev.q2[j2]) <= 0.0
             self._finish(sel[outer], O_OUTSIDE)
-            if (~outer).any():
-                self._enter_link1(sel[~outer])
+        live = self.outcome[idx] == O_RUNNING
+        s0 = np.where(np.isin(case, (C.TS, C.TK)), p.l[idx], 0.0)
+        self._enter_link2(idx[live], ev.q1[live], s0[live])
 
-        m = code == C.E_LOCK
-        if m.any():
-            self._finish(idx[m], O_LOCKED)
-            self.fmax[idx[m]] = np.nan
-            self.fmax_free[idx[m]] = np.nan
+    def _on_to_joint2(self, idx, y, ev, case, cy):
+        self._enter_joint2(idx, ev.q1)
 
-        m = code == C.E_SEPARATE
-        if m.any():
-            self._separate(idx[m], y[m])
+    def _on_to_tip_slide(self, idx, y, ev, case, cy):
+        z = self._z(idx, ev.q1, ev.q2, ev.q2, ev.fN)
+        self._to_tip_slide(idx, z, np.ones(idx.size))
 
+    def _on_to_link1(self, idx, y, ev, case, cy):
+        p = self.p
+        outer = -p.xc[idx] * np.sin(ev.q1) + cy * np.cos(ev.q1) <= 0.0
+        self._finish(idx[outer], O_OUTSIDE)
+        if (~outer).any():
+            self._enter_link1(idx[~outer])
+
+    def _on_lock(self, idx, y, ev, case, cy):
+        self._finish(idx, O_LOCKED)
+        self.fmax[idx] = np.nan
+        self.fmax_free[idx] = np.nan
+
+    def _on_separate(self, idx, y, ev, case, cy):
+        self._separate(idx, y)
 
     def _count_event(self, idx):
         """Count an event; events that follow each other without travel form a cluster."""
@@ -834,11 +867,31 @@ class _Engine:
         else:
             self._finish(np.nonzero(self.outcome == O_RUNNING)[0], O_SOLVER_FAILURE)
 
+    def _bracket_trial(self, idx, y, tol):
+        """Next trial travel inside the event brackets ``[y, yb]`` of grasps ``idx``.
+
+        Regula falsi on the event clearance with the Illinois weighting where both ends
+        carry a clearance of opposite sign, kept at least ``tol / 2`` inside the bracket;
+        bisection where an end has none (no equilibrium there: a fold) or the last secant
+        step did not halve the bracket.
+        """
+        yb, ga, gb = self.yb[idx], self.ga[idx], self.gb[idx]
+        w = yb - y
+        mid = y + 0.5 * w
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = ga / (ga - gb)
+        secant = (ga > 0.0) & (gb < 0.0) & np.isfinite(t) & ~self.bisect[idx]
+        edge = np.minimum(0.5 * tol, 0.25 * w)
+        ys = np.clip(y + t * w, y + edge, yb - edge)
+        return np.where(secant, ys, mid), secant
+
     def _iterate(self, case, idx, tol, hmax):
         mode = self.mode[idx]
         y = self.y[idx]
+        width = self.yb[idx] - y
+        ymid, secant = self._bracket_trial(idx, y, tol)
         ytry = np.where(mode == _MODE_STEP, y + self.h[idx],
-                        np.where(mode == _MODE_BRACKET, 0.5 * (y + self.yb[idx]), self.yb[idx]))
+                        np.where(mode == _MODE_BRACKET, ymid, self.yb[idx]))
         ev = C.evaluate(case, self.p.take(idx), ytry, self._aux(idx), self.opts)
         # a solve far from the previous equilibrium is not its continuation: reject it
         turn = np.maximum(np.abs(C._wrap(ev.q1 - self.q1[idx])),
@@ -868,11 +921,25 @@ class _Engine:
         self.mode[idx[firing & good]] = _MODE_STEP
         self.h[idx[firing & good]] *= 0.125
 
-        # an event, or no equilibrium found (a fold, or a step too long for Newton): bisect
+        # an event, or no equilibrium found (a fold, or a step too long for Newton): locate it
         start = step & (trig | ~ok)
         self.mode[idx[start]] = _MODE_BRACKET
-        self.yb[idx[start]] = ytry[start]
-        self.yb[idx[bracket & ~good]] = ytry[bracket & ~good]
+        hi = start | (bracket & ~good)
+        self.yb[idx[hi]] = ytry[hi]
+        # the clearance at the new far end (none where there is no equilibrium)
+        self.gb[idx[hi]] = np.where(ok[hi], ev.margin[hi], np.nan)
+        self.side[idx[start]] = 0
+        self.bisect[idx[start]] = False
+        if bracket.any():
+            # Illinois: an end kept twice in a row has its clearance halved
+            lo = bracket & good
+            side = self.side[idx]
+            again_lo, again_hi = lo & (side == -1), bracket & ~good & ok & (side == 1)
+            self.gb[idx[again_lo]] *= 0.5
+            self.ga[idx[again_hi]] *= 0.5
+            self.side[idx[bracket]] = np.where(lo[bracket], -1, 1)
+            new_width = self.yb[idx] - self.y[idx]
+            self.bisect[idx[bracket]] = (secant & (new_width > 0.5 * width))[bracket]
         closed = (start | bracket) & (self.yb[idx] - self.y[idx] <= tol)
         self.mode[idx[closed]] = _MODE_FIRE
 
@@ -921,13 +988,31 @@ def _take_eval(ev: C.Eval, mask) -> C.Eval:
     return C.Eval(*(getattr(ev, f)[mask] for f in C.Eval.__dataclass_fields__))
 
 
-def _histories(rows, n, p) -> list:
+class _Row(NamedTuple):
+    """Recorded states of several grasps at once (engine units); ``case`` and ``event`` may
+    be scalars shared by all of them."""
+
+    grasp: np.ndarray
+    y: np.ndarray
+    q1: np.ndarray
+    q2: np.ndarray
+    case: np.ndarray
+    px: np.ndarray
+    py: np.ndarray
+    alpha: np.ndarray
+    fN: np.ndarray
+    fT: np.ndarray
+    fR: np.ndarray
+    event: np.ndarray
+
+
+def _histories(rows: list[_Row], n, p) -> list:
     """Split the recorded rows into one :class:`History` per grasp."""
     if not rows:
-        cols = [np.zeros(0)] * 12
+        cols = _Row(*([np.zeros(0)] * len(_Row._fields)))
     else:
-        cols = [np.concatenate([np.broadcast_to(r[k], r[0].shape) for r in rows])
-                for k in range(12)]
+        cols = _Row(*(np.concatenate([np.broadcast_to(getattr(r, k), r.grasp.shape)
+                                      for r in rows]) for k in _Row._fields))
     gi, y, q1, q2, case, px, py, alpha, fN, fT, fR, evc = cols
     kt = p.k1 * p.k2 / (p.k1 + p.k2)
     out = []

@@ -31,9 +31,15 @@ def notebook_problems(path: Path) -> list[str]:
 
 
 def test_notebook_discovery():
-    """The list is what the parametrized test runs over; every entry is a real notebook."""
-    assert isinstance(NOTEBOOKS, list)
-    assert all(p.is_file() and p.suffix == ".ipynb" for p in NOTEBOOKS)
+    """The parametrized test runs over every notebook that the table of contents names."""
+    toc = (BOOK.parent / "_toc.yml").read_text(encoding="utf-8")
+    named = {line.split("file:")[1].strip() for line in toc.splitlines() if "file:" in line}
+    named.add(next(line.split("root:")[1].strip() for line in toc.splitlines()
+                   if line.startswith("root:")))
+    found = {p.relative_to(BOOK.parent).with_suffix("").as_posix() for p in NOTEBOOKS}
+    expected = {n for n in named if (BOOK.parent / f"{n}.ipynb").is_file()}
+    assert len(expected) >= 12, expected
+    assert expected <= found, expected - found
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.relative_to(BOOK).as_posix())

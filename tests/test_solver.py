@@ -253,3 +253,37 @@ def test_continued_travel_starts_where_the_grasp_stopped():
     assert np.all(c.f_N1 >= 0) and np.all(c.f_N2 >= 0) and c.enclosed.all()
     with pytest.raises(ValueError, match="two-point"):
         continue_travel(simulate(Finger(25, 45, 0.1, MU), 0.5, 0.3), 0.1)
+
+
+def test_event_clearance_has_the_sign_of_the_event(monkeypatch):
+    """Every solve reports a clearance (Eval.margin) that event location narrows on: it is
+    positive where no event is triggered and <= 0 where one is, in every case solved along
+    the grasps of a random sample (the engine's regula falsi relies on it)."""
+    import grasplib.contact as C
+
+    seen = []
+    real = C.evaluate
+
+    def spy(case, p, y, aux, opts):
+        ev = real(case, p, y, aux, opts)
+        seen.append((case, ev.ok.copy(), ev.event.copy(), ev.margin.copy()))
+        return ev
+
+    monkeypatch.setattr(C, "evaluate", spy)
+    rng = np.random.default_rng(7)
+    n = 200
+    fixed = np.array(CASES, dtype=float).T  # these visit the joint-2 vertex too
+    p1 = np.concatenate([rng.uniform(0, 90, n), fixed[0]])
+    p2 = np.concatenate([rng.uniform(0, 90, n), fixed[1]])
+    k = np.concatenate([rng.choice([0.1, 1.0, 10.0], n), fixed[2]])
+    r = np.concatenate([rng.choice([0.1, 0.5, 0.9], n), fixed[3]])
+    simulate_batch(p1, p2, k, MU, r, np.concatenate([rng.uniform(0.0, 1.5, n), fixed[4]]))
+    bad, cases = [], set()
+    for case, ok, event, margin in seen:
+        cases.add(case)
+        m = ok & np.isfinite(margin)
+        wrong = m & ((event != 0) != (margin <= 0.0)) & (np.abs(margin) > 1e-12)
+        if wrong.any():
+            bad.append((case, event[wrong][:5], margin[wrong][:5]))
+    assert cases >= {0, 1, 2, 3, 4}, cases
+    assert not bad, bad

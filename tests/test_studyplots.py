@@ -15,6 +15,7 @@ import pytest  # noqa: E402
 from grasplib import (  # noqa: E402
     Finger,
     grasp_range,
+    simulate,
     studies,  # noqa: E402
 )
 from grasplib import studyplots as sp  # noqa: E402
@@ -37,10 +38,15 @@ def test_batch_ranges_match_grasp_range():
 
 
 def test_batch_ranges_width_normalisation_matches():
-    f = Finger.from_width(40.0, 1.875)
-    b = studies.batch_ranges([f], [0.5 * f.x_box], dx=0.05, normalise="x_box")[0]
-    one = grasp_range(f, 0.5 * f.x_box, dx=0.05, normalise="x_box")
-    assert b.x_c_max == one.x_c_max
+    """In width units (x_box = 0.85 l here) every offset and force of the batch equals the
+    single grasp simulated in link units and converted by hand."""
+    f = Finger(40.0, 45.0, 0.1)
+    b = studies.batch_ranges([f], [0.5 * f.x_box], dx=0.1, normalise="x_box")[0]
+    assert b.x_c[1] == pytest.approx(0.1) and b.success.any() and not b.success.all()
+    for x, ok, force in zip(b.x_c, b.success, b.max_force, strict=True):
+        g = simulate(f, 0.5 * f.x_box, x * f.x_box)
+        assert g.success == ok, x
+        assert force == pytest.approx(g.max_force * f.x_box / f.length, rel=1e-9, abs=1e-12)
 
 
 def test_batch_ranges_validates():
