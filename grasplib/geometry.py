@@ -20,7 +20,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import check_positive, check_range
+from ._checks import (
+    ASPECT_MAX,
+    K1_RANGE,
+    K_RATIO_RANGE,
+    LENGTH_RANGE,
+    MU_MAX,
+    check_positive,
+    check_range,
+    valid_aspects,
+)
 
 __all__ = [
     "Finger",
@@ -91,15 +100,22 @@ class Finger:
         Spring rest angles in degrees, each in ``[0, 90]``: ``phi1`` of link 1 from the
         ``+x`` axis, ``phi2`` of link 2 relative to link 1.
     k_ratio : float
-        Stiffness ratio ``k1 / k2`` (> 0). Only the ratio changes the deflections.
+        Stiffness ratio ``k1 / k2``, in ``[1e-6, 1e6]``. Only the ratio changes the deflections.
     mu : float
-        Coulomb friction coefficient (static = kinetic), ``>= 0``.
+        Coulomb friction coefficient (static = kinetic), in ``[0, 1000]``.
     length : float
-        Link length ``l`` (> 0), in any unit (metres for dimensional results). Object radius
-        and position passed to :func:`grasplib.simulate` are in the same unit.
+        Link length ``l``, in ``[1e-9, 1e9]``, in any unit (metres for dimensional results).
+        Object radius and position passed to :func:`grasplib.simulate` are in the same unit.
     k1 : float, optional
-        Absolute base-joint stiffness in N m / rad (> 0). Only needed for forces in newtons;
-        then ``k2 = k1 / k_ratio``. Normalised results never depend on it.
+        Absolute base-joint stiffness in N m / rad, in ``[1e-12, 1e12]``. Only needed for
+        forces in newtons; then ``k2 = k1 / k_ratio``. Normalised results never depend on it.
+
+    Raises
+    ------
+    TypeError
+        If a parameter is not a real number (``bool`` and ``str`` are not).
+    ValueError
+        If a parameter is not finite or outside its range (the message names it).
     """
 
     phi1: float
@@ -110,13 +126,14 @@ class Finger:
     k1: float | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "phi1", check_range("phi1 (degrees)", self.phi1, 0.0, 90.0))
-        object.__setattr__(self, "phi2", check_range("phi2 (degrees)", self.phi2, 0.0, 90.0))
-        object.__setattr__(self, "k_ratio", check_positive("k_ratio (k1/k2)", self.k_ratio))
-        object.__setattr__(self, "mu", check_positive("mu", self.mu, allow_zero=True))
-        object.__setattr__(self, "length", check_positive("length (l)", self.length))
+        set_ = object.__setattr__
+        set_(self, "phi1", check_range("phi1 (degrees)", self.phi1, 0.0, 90.0))
+        set_(self, "phi2", check_range("phi2 (degrees)", self.phi2, 0.0, 90.0))
+        set_(self, "k_ratio", check_range("k_ratio (k1/k2)", self.k_ratio, *K_RATIO_RANGE))
+        set_(self, "mu", check_positive("mu", self.mu, allow_zero=True, hi=MU_MAX))
+        set_(self, "length", check_range("length (l)", self.length, *LENGTH_RANGE))
         if self.k1 is not None:
-            object.__setattr__(self, "k1", check_positive("k1 (N m/rad)", self.k1))
+            set_(self, "k1", check_range("k1 (N m/rad)", self.k1, *K1_RANGE))
 
     # -- constructors -----------------------------------------------------------------------
     @classmethod
@@ -135,19 +152,26 @@ class Finger:
         lengths normalised by ``x_box``). Raises ``ValueError`` if the implied ``phi2`` is
         outside ``[0, 90]`` degrees.
         """
-        check_range("phi1 (degrees)", phi1, 0.0, 90.0)
-        check_positive("aspect (y_box/x_box)", aspect)
-        check_positive("x_box", x_box)
+        phi1 = check_range("phi1 (degrees)", phi1, 0.0, 90.0)
+        aspect = check_positive("aspect (y_box/x_box)", aspect, hi=ASPECT_MAX)
+        x_box = check_range("x_box", x_box, *LENGTH_RANGE)
         phi2 = float(phi2_for_aspect(phi1, aspect))
         if phi2 < -1e-9 or phi2 > 90.0 + 1e-9:
             raise ValueError(
-                f"aspect (y_box/x_box) = {aspect} with phi1 = {phi1} deg needs "
-                f"phi2 = {phi2:.2f} deg, outside [0, 90]; valid aspects are "
-                "tan(phi1) .. tan(phi1 + 45 deg)"
+                f"aspect (y_box/x_box) = {aspect:g} with phi1 = {phi1:g} deg needs "
+                f"phi2 = {phi2:.2f} deg, outside [0, 90]; {valid_aspects(phi1)}"
             )
         phi2 = min(max(phi2, 0.0), 90.0)
         unit_width = math.cos(math.radians(phi1)) + math.cos(math.radians(phi1 + phi2))
-        return cls(phi1, phi2, k_ratio, mu, length=x_box / unit_width, k1=k1)
+        length = x_box / unit_width if unit_width > 0 else math.inf
+        if not LENGTH_RANGE[0] <= length <= LENGTH_RANGE[1]:
+            raise ValueError(
+                f"aspect (y_box/x_box) = {aspect:g} with phi1 = {phi1:g} deg and x_box = "
+                f"{x_box:g} implies a link length of {length:.3g}, outside "
+                f"[{LENGTH_RANGE[0]:g}, {LENGTH_RANGE[1]:g}] (the rest finger has almost no "
+                "width): use a smaller aspect or another x_box"
+            )
+        return cls(phi1, phi2, k_ratio, mu, length=length, k1=k1)
 
     # -- derived quantities -----------------------------------------------------------------
     @property

@@ -22,7 +22,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import contact as C
-from ._checks import check_array_range, check_positive, check_range
+from ._checks import (
+    K1_RANGE,
+    K_RATIO_RANGE,
+    LENGTH_RANGE,
+    MU_MAX,
+    R_OVER_L_MAX,
+    broadcast_named,
+    check_array_range,
+    check_choice,
+    check_instance,
+    check_int,
+    check_positive,
+    check_range,
+)
 from .geometry import (
     CONTACT_KINDS,
     K_JOINT2,
@@ -81,6 +94,10 @@ _CHOICES = {
     "lock": ("stall", "separate"),
 }
 
+#: Upper bounds of the numerical settings of :class:`Options` (larger can only be a mistake).
+_NUMERIC_BOUNDS = {"max_travel": 100.0, "max_step": 0.5, "event_tol": 1e-4,
+                   "max_turn_deg": 180.0}
+
 
 @dataclass(frozen=True)
 class Options:
@@ -117,11 +134,12 @@ class Options:
         only (the paper's ``phi1 + theta1 = 0`` taken literally). See
         :func:`grasplib.contact.at_limit`.
     max_travel : float
-        Travel (in link lengths) after which an undecided grasp is a failure.
+        Travel (in link lengths, at most 100) after which an undecided grasp is a failure.
     max_step : float
-        Largest continuation step in ``y`` (link lengths).
+        Largest continuation step in ``y`` (link lengths, at most 0.5).
     event_tol : float
-        Events are located in ``y`` to this tolerance (link lengths).
+        Events are located in ``y`` to this tolerance (link lengths, at most 1e-4 and
+        smaller than ``max_step``).
     static_friction : float
         Static friction of a stuck tip as a multiple of ``mu`` (at least 1): the tip breaks
         away once ``|f_T| > static_friction * mu * f_N``; every sliding contact uses ``mu``.
@@ -131,7 +149,14 @@ class Options:
         solve that lands further from the previous equilibrium is not its continuation (the
         Newton iteration found another branch): the step is rejected and retried shorter. A
         change that persists down to ``event_tol`` is a genuine discontinuity (a fold) and
-        becomes an event.
+        becomes an event. At most 180.
+
+    Raises
+    ------
+    TypeError
+        If a choice is not a string or a setting not a real number.
+    ValueError
+        If a choice is unknown or a setting out of its range (the message names it).
     """
 
     enclosure: str = "tip"
@@ -149,13 +174,14 @@ class Options:
 
     def __post_init__(self) -> None:
         for name, allowed in _CHOICES.items():
-            if getattr(self, name) not in allowed:
-                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
-        check_positive("max_travel", self.max_travel)
-        check_positive("max_step", self.max_step)
-        check_positive("event_tol", self.event_tol)
-        check_positive("max_turn_deg", self.max_turn_deg)
+            check_choice(name, getattr(self, name), allowed)
+        for name, hi in _NUMERIC_BOUNDS.items():  # stored as floats: strings never get in
+            object.__setattr__(self, name, check_positive(name, getattr(self, name), hi=hi))
         check_range("static_friction", self.static_friction, 1.0, 1e3)
+        object.__setattr__(self, "static_friction", float(self.static_friction))
+        if self.event_tol >= self.max_step:
+            raise ValueError(f"event_tol ({self.event_tol:g}) must be smaller than max_step "
+                             f"({self.max_step:g})")
 
 
 @dataclass
@@ -961,21 +987,17 @@ def simulate_batch(phi1, phi2, k_ratio, mu, r, x_c, *, length=1.0, k1=None,
     ``x_c`` in the unit of ``length``; ``k1`` the absolute base stiffness (any unit; default
     ``k_ratio`` with ``k2 = 1``). Returns a :class:`BatchResult` in flattened order.
     """
-    opts = options or Options()
-    arrs = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in
-                                 (phi1, phi2, k_ratio, mu, r, x_c, length)))
-    phi1, phi2, k_ratio, mu, r, x_c, length = (a.ravel().copy() for a in arrs)
-    check_array_range("phi1 (degrees)", phi1, 0.0, 90.0)
-    check_array_range("phi2 (degrees)", phi2, 0.0, 90.0)
-    check_array_range("mu", mu, 0.0, np.inf)
-    check_array_range("x_c", x_c, 0.0, np.inf)
-    for name, a in (("k_ratio (k1/k2)", k_ratio), ("r (object radius)", r), ("length", length)):
-        if not np.all(np.isfinite(a)) or np.any(a <= 0):
-            raise ValueError(f"{name} must be finite and in (0, inf), got {a!r}")
-    if k1 is not None:
-        k1a = np.broadcast_to(np.asarray(k1, dtype=float), phi1.shape)
-        if not np.all(np.isfinite(k1a)) or np.any(k1a <= 0):
-            raise ValueError(f"k1 must be finite and in (0, inf), got {k1!r}")
+    opts = check_instance("options", options, Options, allow_none=True) or Options()
+    named = {"phi1": (phi1, 0.0, 90.0), "phi2": (phi2, 0.0, 90.0),
+             "k_ratio": (k_ratio, *K_RATIO_RANGE), "mu": (mu, 0.0, MU_MAX),
+             "r": (r, 0.0, np.inf), "x_c": (x_c, 0.0, np.inf), "length": (length, *LENGTH_RANGE),
+             **({} if k1 is None else {"k1": (k1, *K1_RANGE)})}
+    checked = {k: check_array_range(k, v, lo, hi, open_lo=k == "r") for k, (v, lo, hi)
+               in named.items()}
+    phi1, phi2, k_ratio, mu, r, x_c, length, *_ = (
+        a.ravel().copy() for a in broadcast_named(**checked))
+    check_array_range("r / length", r / length, 0.0, R_OVER_L_MAX, open_lo=True)
+    check_array_range("x_c / length", x_c / length, 0.0, R_OVER_L_MAX)
     # the engine works in units of the link length and of k2: every reported quantity is
     # normalised by them, so the magnitude of the stiffnesses cannot change a result
     ones = np.ones_like(phi1)
@@ -1006,7 +1028,8 @@ def simulate(finger: Finger, r: float, x_c: float, options: Options | None = Non
     Grasp
         Outcome, first contact, peak force (``f_R l / k_T``) and the full history.
     """
-    opts = options or Options()
+    check_instance("finger", finger, Finger)
+    opts = check_instance("options", options, Options, allow_none=True) or Options()
     r = check_positive("r (object radius)", r)
     x_c = check_positive("x_c", x_c, allow_zero=True)
     k1 = None if finger.k1 is None else finger.k1
@@ -1065,7 +1088,9 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
     its length, or the contacts stop enclosing the object (same test as at two-point
     contact, with the tip of link 2).
     """
-    distance = check_positive("distance", distance)
+    check_instance("grasp", grasp, Grasp)
+    distance = check_positive("distance", distance, hi=100.0)
+    n = check_int("n", n, 2, 1_000_000)
     if grasp.outcome not in ("enveloping", "not_enveloping"):
         raise ValueError(f"grasp must end in two-point contact, its outcome is {grasp.outcome!r}")
     f = grasp.finger

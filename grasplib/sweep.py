@@ -5,11 +5,17 @@ from __future__ import annotations
 import hashlib
 import inspect
 import json
+import math
 import os
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 import time
+import warnings
+import zipfile
+import zlib
 from collections.abc import Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
@@ -18,7 +24,15 @@ from typing import TextIO
 
 import numpy as np
 
-from ._checks import check_array_range, check_positive
+from ._checks import (
+    R_OVER_L_MAX,
+    check_array_range,
+    check_choice,
+    check_count,
+    check_instance,
+    check_int,
+    check_positive,
+)
 from .geometry import CONTACT_KINDS, Finger
 from .simulate import O_SOLVER_FAILURE, OUTCOMES, SUCCESS_OUTCOMES, Options, simulate_batch
 
@@ -29,6 +43,10 @@ __all__ = [
     "range_measures",
     "Sweep",
     "StaleSweepError",
+    "CorruptSweepError",
+    "SweepCacheWarning",
+    "cache_paths",
+    "user_cache_dir",
     "sweep_length",
     "sweep_width",
     "load_sweep",
@@ -40,6 +58,14 @@ __all__ = [
 ]
 
 
+_RULES = ("largest", "contiguous")
+_NORMALISE = ("l", "x_box")
+#: Largest number of grasps one call may simulate (grid sizes above it can only be a mistake).
+MAX_GRASPS = 20_000_000
+_MAX_CELLS = 1_000_000  # configurations of one sweep
+_MAX_POSITIONS = 50_000_000  # configurations x offsets of one sweep (about 10 bytes each)
+
+
 def range_measures(x_c, success, max_force, rule="largest"):
     """The paper's two measures from per-position results along the last axis.
 
@@ -48,12 +74,11 @@ def range_measures(x_c, success, max_force, rule="largest"):
     per-position peak forces over the successes with ``x_c <= (x_c)_max`` (NaN if none).
     Returns ``(x_c_max, mean_force)``; ``x_c_max`` is 0 where nothing succeeds.
     """
+    check_choice("rule", rule, _RULES)
     x_c = np.asarray(x_c, dtype=float)
     success = np.asarray(success, dtype=bool)
     if rule == "contiguous":
         success = np.cumprod(success, axis=-1).astype(bool)
-    elif rule != "largest":
-        raise ValueError(f"rule must be 'largest' or 'contiguous', got {rule!r}")
     xs = np.where(success, x_c, -np.inf)
     x_max = xs.max(axis=-1)
     within = success & (x_c <= x_max[..., None])
@@ -107,11 +132,19 @@ def grasp_range(finger: Finger, r: float, dx: float = 0.01, normalise: str = "l"
         Modelling choices (see :class:`grasplib.Options`).
     rule : {'largest', 'contiguous'}
         How ``(x_c)_max`` is read from the successes (see :func:`range_measures`).
+
+    Raises
+    ------
+    TypeError
+        If ``finger`` is not a :class:`Finger`, ``options`` not an :class:`Options`, or a
+        number is not a real number.
+    ValueError
+        If a value is out of range, or ``dx`` so small that the offsets exceed
+        :data:`MAX_GRASPS`.
     """
+    check_instance("finger", finger, Finger)
     r = check_positive("r (object radius)", r)
-    dx = check_positive("dx", dx)
-    if normalise not in ("l", "x_box"):
-        raise ValueError(f"normalise must be 'l' or 'x_box', got {normalise!r}")
+    dx = check_positive("dx", dx, hi=1.0)
     return batch_ranges([finger], [r], dx=dx, normalise=normalise, options=options,
                         rule=rule)[0]
 
@@ -146,10 +179,21 @@ def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float
     list of GraspRange
         One per cell, in order.
     """
+    fingers, radii = list(fingers), list(radii)
     if len(fingers) != len(radii):
-        raise ValueError("fingers and radii must have the same length")
-    if normalise not in ("l", "x_box"):
-        raise ValueError(f"normalise must be 'l' or 'x_box', got {normalise!r}")
+        raise ValueError(f"fingers and radii must have the same length, got {len(fingers)} "
+                         f"and {len(radii)}")
+    dx = check_positive("dx", dx, hi=1.0)
+    check_choice("normalise", normalise, _NORMALISE)
+    check_choice("rule", rule, _RULES)
+    check_instance("options", options, Options, allow_none=True)
+    for i, (f, r) in enumerate(zip(fingers, radii, strict=True)):
+        check_instance(f"fingers[{i}]", f, Finger)
+        check_positive(f"radii[{i}] (object radius)", r, hi=R_OVER_L_MAX * f.length)
+    n_total = sum(_n_estimate(f, r, f.length if normalise == "l" else f.x_box, dx)
+                  for f, r in zip(fingers, radii, strict=True))
+    check_count("the number of grasps (offsets 0, dx, ... <= x_box + r)", n_total, MAX_GRASPS,
+                "use a larger dx")
     cols: dict[str, list[np.ndarray]] = {k: [] for k in ("p1", "p2", "k", "mu", "r", "x", "ln")}
     offsets, units = [], []
     for f, r in zip(fingers, radii, strict=True):
@@ -192,9 +236,13 @@ def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float
 # when an output file is given, saved chunk by chunk so that an interrupted run resumes.
 
 SWEEP_KINDS = ("length", "width")
-FORMAT_VERSION = 1
-DATA_DIR = Path(__file__).resolve().parent.parent / "data"
-_SOURCE_FILES = ("geometry.py", "contact.py", "simulate.py")
+FORMAT_VERSION = 2  # 2: meta carries data_sha256, a digest of every array
+_PACKAGE_DIR = Path(__file__).resolve().parent
+#: ``data/`` of a source checkout (read and written when grasplib runs from the project).
+DATA_DIR = _PACKAGE_DIR.parent / "data"
+#: Caches shipped inside an installed package (``grasplib/data/`` in the wheel; read only).
+SHIPPED_DATA_DIR = _PACKAGE_DIR / "data"
+_SOURCE_FILES = ("_checks.py", "geometry.py", "contact.py", "simulate.py")
 _CODE_FILL = -1
 _PER_X = ("outcome", "first_contact", "max_force", "max_force_free")
 _PER_CONFIG = ("x_c_max", "mean_force", "mean_force_free", "n_success", "n_solver_failures",
@@ -206,6 +254,14 @@ _ASPECT_GRID = tuple(float(v) for v in np.arange(0.5, 3.0001, 0.125))  # y_box /
 
 class StaleSweepError(RuntimeError):
     """A cached sweep is missing or was made with other inputs (grid, mu, options, source)."""
+
+
+class CorruptSweepError(StaleSweepError):
+    """A cache file that cannot be used: unreadable, incomplete, or with impossible values."""
+
+
+class SweepCacheWarning(UserWarning):
+    """A cache problem that was worked around (corrupt file recomputed, file not written)."""
 
 
 @dataclass
@@ -341,6 +397,11 @@ def _n_positions(finger: Finger, r_abs: float, unit: float, dx: float) -> int:
     return max(int(np.floor((finger.x_box + r_abs) / unit / dx + 1e-9)) + 1, 1)
 
 
+def _n_estimate(finger: Finger, r_abs: float, unit: float, dx: float) -> float:
+    """:func:`_n_positions` as a float, computed without allocating (for the size check)."""
+    return (finger.x_box + r_abs) / unit / dx + 1.0 if unit > 0 else 1.0
+
+
 def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
     """Simulate every grasp of a chunk in one :func:`simulate_batch` call.
 
@@ -394,10 +455,6 @@ def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
     return out
 
 
-#: Functions of this module the numbers depend on (bound here, so monkeypatching is harmless).
-_HASHED_FUNCTIONS = (range_measures, _finger, _unit, _n_positions, _simulate_chunk)
-
-
 def _empty_chunk(shape: tuple[int, ...], n_x: int) -> dict[str, np.ndarray]:
     """Per-configuration arrays of ``shape`` (and per-position arrays of ``(*shape, n_x)``)
     filled with the padding values: -1 codes, NaN forces and measures, zero counts."""
@@ -419,10 +476,11 @@ def _empty_chunk(shape: tuple[int, ...], n_x: int) -> dict[str, np.ndarray]:
 # -- metadata and hashing ------------------------------------------------------------------------
 
 def source_hash() -> str:
-    """SHA-256 of the solver sources (geometry, contact, simulate) and of the sweep's own
-    measure and chunk functions: any change to them makes cached sweeps stale."""
+    """SHA-256 of the solver sources (validation, geometry, contact, simulate) and of every
+    function of this module that shapes the cached numbers (:data:`_HASHED_FUNCTIONS`): any
+    change to them makes cached sweeps stale."""
     h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
+    here = _PACKAGE_DIR
     for name in _SOURCE_FILES:
         h.update(name.encode() + b"\0" + (here / name).read_bytes() + b"\0")
     for func in _HASHED_FUNCTIONS:
@@ -474,9 +532,34 @@ def _differences(found: dict, expected: dict) -> list[str]:
 
 # -- files -----------------------------------------------------------------------------------
 
+def user_cache_dir() -> Path:
+    """Per-user cache directory: ``$XDG_CACHE_HOME/grasplib`` (default ``~/.cache/grasplib``)."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "grasplib"
+
+
+def _in_checkout() -> bool:
+    """True when grasplib runs from a source checkout (``pyproject.toml`` beside ``data/``)."""
+    return (_PACKAGE_DIR.parent / "pyproject.toml").is_file() and DATA_DIR.is_dir()
+
+
 def default_path(name: str) -> Path:
-    """Cache file of a named sweep: ``data/sweep_<name>.npz`` in the project."""
-    return DATA_DIR / f"sweep_{name}.npz"
+    """Where a named sweep is written: ``data/sweep_<name>.npz`` of a source checkout, else
+    ``sweep_<name>.npz`` in :func:`user_cache_dir` (never inside site-packages)."""
+    check_choice("name", name, SWEEP_KINDS)
+    folder = DATA_DIR if _in_checkout() else user_cache_dir()
+    return folder / f"sweep_{name}.npz"
+
+
+def cache_paths(name: str) -> list[Path]:
+    """Lookup order of a named sweep for :func:`load_sweep`.
+
+    From a source checkout: ``data/sweep_<name>.npz``. Installed as a package: the user cache
+    (:func:`user_cache_dir`), then the copy shipped in the package (read only).
+    """
+    first = default_path(name)
+    shipped = SHIPPED_DATA_DIR / f"sweep_{name}.npz"
+    return [first] if _in_checkout() or shipped == first else [first, shipped]
 
 
 def _partial_dir(out: Path) -> Path:
@@ -497,24 +580,188 @@ def _atomic_savez(path: Path, arrays: dict[str, np.ndarray]) -> None:
         raise
 
 
+def _data_digest(axes: dict[str, np.ndarray], data: dict[str, np.ndarray]) -> str:
+    """SHA-256 over the names, dtypes, shapes and bytes of every axis and data array."""
+    h = hashlib.sha256()
+    for prefix, arrays in (("axis", axes), ("data", data)):
+        for k in sorted(arrays):
+            a = np.ascontiguousarray(arrays[k])
+            h.update(f"{prefix}_{k}:{a.dtype.str}:{a.shape}\0".encode())
+            h.update(a.tobytes())
+    return h.hexdigest()
+
+
 def save_sweep(sweep: Sweep, path: str | os.PathLike) -> Path:
-    """Write a sweep as a compressed npz, no pickles: ``axis_*``, ``data_*``, ``meta`` (JSON)."""
+    """Write a sweep as a compressed npz, no pickles: ``axis_*``, ``data_*``, ``meta`` (JSON,
+    with ``data_sha256``, the digest that :func:`read_sweep` checks)."""
     path = Path(path)
     arrays = {f"axis_{k}": v for k, v in sweep.axes.items()}
     arrays |= {f"data_{k}": v for k, v in sweep.data.items()}
-    arrays["meta"] = np.array(json.dumps(sweep.meta))
+    meta = dict(sweep.meta, data_sha256=_data_digest(sweep.axes, sweep.data))
+    arrays["meta"] = np.array(json.dumps(meta))
     _atomic_savez(path, arrays)
     return path
 
 
-def read_sweep(path: str | os.PathLike) -> Sweep:
-    """Read a file written by :func:`save_sweep` (``allow_pickle=False``), without any check."""
-    with np.load(path, allow_pickle=False) as z:
-        meta = json.loads(str(z["meta"]))
-        axes = {k[5:]: z[k] for k in z.files if k.startswith("axis_")}
-        data = {k[5:]: z[k] for k in z.files if k.startswith("data_")}
-    axes = {k: axes[k] for k in meta["axis_order"]}
+class _Bad(Exception):
+    """Internal: why a file is not a valid sweep cache or chunk."""
+
+
+#: What reading a damaged npz can raise (zip, zlib, npy header, JSON, missing members).
+_READ_ERRORS = (zipfile.BadZipFile, zlib.error, EOFError, OSError, ValueError, KeyError,
+                UnicodeDecodeError)
+
+
+def _load_npz(path: Path) -> dict[str, np.ndarray]:
+    """Every member of an npz (pickles refused); :class:`_Bad` if the file is damaged."""
+    if not zipfile.is_zipfile(path):
+        raise _Bad("not a zip/npz file (truncated or overwritten?)")
+    try:
+        with zipfile.ZipFile(path) as zf:
+            broken = zf.testzip()
+        if broken is not None:
+            raise _Bad(f"member {broken} fails its CRC check")
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except _Bad:
+        raise
+    except _READ_ERRORS as exc:
+        raise _Bad(f"unreadable ({type(exc).__name__}: {exc})") from None
+
+
+def _parse_meta(arrays: dict[str, np.ndarray]) -> dict:
+    """The JSON ``meta`` member with the entries a sweep needs; :class:`_Bad` otherwise."""
+    if "meta" not in arrays or arrays["meta"].dtype.kind != "U" or arrays["meta"].ndim != 0:
+        raise _Bad("no 'meta' text member")
+    try:
+        meta = json.loads(str(arrays["meta"]))
+    except ValueError as exc:
+        raise _Bad(f"'meta' is not valid JSON ({exc})") from None
+    need = ("inputs", "dims", "axis_order", "data_sha256")
+    missing = [k for k in need if not isinstance(meta, dict) or k not in meta]
+    if missing:
+        raise _Bad(f"'meta' lacks {', '.join(missing)} (written by an older grasplib?)")
+    kind = meta["inputs"].get("kind") if isinstance(meta["inputs"], dict) else None
+    if kind not in SWEEP_KINDS:
+        raise _Bad(f"'meta' names no sweep kind (got {kind!r})")
+    return meta
+
+
+def _expected_layout(kind: str, axes: dict[str, np.ndarray]) -> dict[str, tuple]:
+    """``name -> (dtype, shape)`` of every data array of a sweep on these axes."""
+    second = "phi2" if kind == "length" else "aspect"
+    config = tuple(axes[a].size for a in ("k_ratio", "r", "phi1", second))
+    chunk = _empty_chunk(config, axes["x_c"].size)
+    layout = {k: (v.dtype, v.shape) for k, v in chunk.items()}
+    geo = config[2:]
+    layout |= {k: (np.dtype(float), geo) for k in _GEOMETRY if k != "valid"}
+    layout["valid"] = (np.dtype(bool), geo)
+    return layout
+
+
+def _check_layout(arrays: dict[str, np.ndarray], layout: dict[str, tuple], what: str) -> None:
+    """Every expected array present with its dtype and shape, nothing else."""
+    missing = sorted(set(layout) - set(arrays))
+    extra = sorted(set(arrays) - set(layout))
+    if missing or extra:
+        raise _Bad(f"{what}: " + "; ".join(
+            ([f"missing {', '.join(missing)}"] if missing else [])
+            + ([f"unexpected {', '.join(extra)}"] if extra else [])))
+    for k, (dtype, shape) in layout.items():
+        a = arrays[k]
+        if a.dtype != dtype or a.shape != shape:
+            raise _Bad(f"{what}: {k} is {a.dtype}{list(a.shape)}, expected "
+                       f"{np.dtype(dtype)}{list(shape)}")
+
+
+def _check_values(data: dict[str, np.ndarray], x_c: np.ndarray, what: str) -> None:
+    """Value ranges and internal consistency of per-position and per-configuration arrays."""
+    n_x_max = x_c.size
+    for k, names in (("outcome", OUTCOMES), ("first_contact", CONTACT_KINDS)):
+        a = data[k]
+        if a.size and (a.min() < _CODE_FILL or a.max() >= len(names)):
+            raise _Bad(f"{what}: {k} codes outside [{_CODE_FILL}, {len(names) - 1}]")
+    n_x = data["n_x"].astype(int)
+    if np.any(n_x < 0) or np.any(n_x > n_x_max):
+        raise _Bad(f"{what}: n_x outside [0, {n_x_max}]")
+    for k in ("n_success", "n_solver_failures"):
+        if np.any(data[k] < 0) or np.any(data[k] > n_x):
+            raise _Bad(f"{what}: {k} outside [0, n_x]")
+    for k in ("max_force", "max_force_free", "mean_force", "mean_force_free"):
+        a = data[k]
+        if np.any(a < 0) or np.any(np.isinf(a)):
+            raise _Bad(f"{what}: {k} has negative or infinite values")
+    code = data["outcome"]
+    success = np.isin(code, [OUTCOMES.index(o) for o in SUCCESS_OUTCOMES])
+    if np.any(success.sum(axis=-1) != data["n_success"]):
+        raise _Bad(f"{what}: n_success disagrees with the outcome codes")
+    x_max = np.where(success, x_c, -np.inf).max(axis=-1, initial=-np.inf)
+    x_max = np.where(np.isfinite(x_max), x_max, 0.0)
+    valid = n_x > 0
+    stored = data["x_c_max"]
+    if np.any(valid & (stored != x_max)) or np.any(~valid & ~np.isnan(stored)):
+        raise _Bad(f"{what}: x_c_max disagrees with the outcome codes (edited?)")
+
+
+def _validate(arrays: dict[str, np.ndarray]) -> Sweep:
+    """A :class:`Sweep` from the members of a cache file; :class:`_Bad` says what is wrong."""
+    meta = _parse_meta(arrays)
+    kind = meta["inputs"]["kind"]
+    second = "phi2" if kind == "length" else "aspect"
+    order = ["k_ratio", "r", "phi1", second, "x_c"]
+    if meta["axis_order"] != order:
+        raise _Bad(f"axis_order is {meta['axis_order']}, expected {order}")
+    axes = {k[5:]: v for k, v in arrays.items() if k.startswith("axis_")}
+    data = {k[5:]: v for k, v in arrays.items() if k.startswith("data_")}
+    for k in order:
+        a = axes.get(k)
+        if a is None or a.dtype != np.float64 or a.ndim != 1 or a.size == 0 \
+                or not np.all(np.isfinite(a)):
+            raise _Bad(f"axis {k} missing or not a non-empty finite float array")
+    if set(axes) != set(order):
+        raise _Bad(f"unexpected axes {sorted(set(axes) - set(order))}")
+    grid = meta["inputs"].get("grid", {})
+    for k in order[:4]:
+        if grid.get(k) != axes[k].tolist():
+            raise _Bad(f"axis {k} differs from the grid recorded in 'meta'")
+    _check_layout(data, _expected_layout(kind, axes), "data")
+    if _data_digest(axes, data) != meta["data_sha256"]:
+        raise _Bad("the arrays do not match their recorded digest data_sha256 (edited?)")
+    _check_values(data, axes["x_c"], "data")
+    axes = {k: axes[k] for k in order}
     return Sweep(axes, data, meta)
+
+
+def _fix_hint(path: Path, kind: str | None) -> str:
+    which = kind if kind in SWEEP_KINDS else "length|width"
+    return (f"delete {path} and run `python -m grasplib sweep {which}` (or load_sweep"
+            f"({which!r}) with recompute=True) to recompute it")
+
+
+def read_sweep(path: str | os.PathLike) -> Sweep:
+    """Read and validate a file written by :func:`save_sweep` (``allow_pickle=False``).
+
+    Checked: zip integrity (CRC of every member), the ``meta`` JSON, the axes against the
+    recorded grid, the name, dtype and shape of every array, the digest of the arrays, value
+    ranges (codes, counts, non-negative forces) and that ``x_c_max`` and ``n_success`` agree
+    with the outcome codes. Whether the inputs are current is not checked here (see
+    :func:`load_sweep`).
+
+    Raises
+    ------
+    FileNotFoundError
+        If the file does not exist.
+    CorruptSweepError
+        If any check fails; the message names the file, what is wrong and the fix.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no sweep cache at {path}")
+    try:
+        return _validate(_load_npz(path))
+    except _Bad as exc:
+        raise CorruptSweepError(f"{path} is not a valid sweep cache: {exc}; "
+                                f"{_fix_hint(path, path.stem.removeprefix('sweep_'))}") from None
 
 
 # -- progress --------------------------------------------------------------------------------
@@ -552,26 +799,97 @@ class _Progress:
 
 # -- running ---------------------------------------------------------------------------------
 
+def _watch_parent(parent: int, period: float = 0.5) -> None:
+    """Exit this process as soon as process ``parent`` is gone (polled every ``period`` s)."""
+    while True:
+        time.sleep(period)
+        try:
+            os.kill(parent, 0)
+            alive = os.getppid() == parent or _is_alive(parent)
+        except ProcessLookupError:
+            alive = False
+        except PermissionError:  # exists, owned by someone else: the pid was reused
+            alive = False
+        if not alive:
+            os._exit(1)
+
+
+def _is_alive(pid: int) -> bool:
+    """False for a zombie (a dead parent not yet reaped), else True (Linux ``/proc``)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return True  # no /proc: rely on os.kill above
+    return "\nState:\tZ" not in status
+
+
+def _worker_init(parent: int) -> None:
+    """Pool initializer: the worker dies with the process that created the pool.
+
+    On Linux ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` makes the kernel kill the worker when its
+    parent exits; everywhere a daemon thread also polls the parent (a killed parent cannot
+    shut its pool down, and the workers would otherwise wait on their queue forever).
+    """
+    if sys.platform.startswith("linux") and os.getppid() == parent:
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent and not _is_alive(parent):
+        os._exit(1)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                     name="grasplib-parent-watch").start()
+
+
+def _read_chunk(f: Path, chunk: _Chunk) -> dict[str, np.ndarray] | None:
+    """A finished chunk from ``<out>.partial/``, or None (with a warning, file removed) if it
+    is damaged or does not have the chunk's arrays, shapes, dtypes and value ranges."""
+    layout = {k: (v.dtype, v.shape) for k, v in
+              _empty_chunk((len(chunk.r), len(chunk.second)), chunk.n_x).items()}
+    layout |= {"n_grasps": (np.dtype(int), ()), "seconds": (np.dtype(float), ())}
+    try:
+        res = _load_npz(f)
+        _check_layout(res, layout, "chunk")
+        _check_values(res, np.round(np.arange(chunk.n_x) * chunk.dx, 10), "chunk")
+    except _Bad as exc:
+        warnings.warn(f"grasplib: discarding the damaged partial result {f} ({exc}); "
+                      "recomputing that chunk", SweepCacheWarning, stacklevel=4)
+        f.unlink(missing_ok=True)
+        return None
+    return res
+
+
 def _run_chunks(chunks: list[_Chunk], inputs: dict, executor: Executor | None,
                 jobs: int | None, partial: Path | None,
                 progress: _Progress) -> dict[tuple[int, int], dict[str, np.ndarray]]:
     """Results of every chunk, keyed by ``(i_k, i_phi1)``; finished chunks found in
-    ``partial`` are reused, newly finished ones are written there as they arrive."""
+    ``partial`` are reused (damaged ones recomputed), newly finished ones are written there
+    as they arrive (if ``partial`` cannot be written, with a warning, the run goes on)."""
     results: dict[tuple[int, int], dict[str, np.ndarray]] = {}
     todo = []
     for c in chunks:
         f = _chunk_file(partial, c, inputs)
-        if f is not None and f.exists():
-            with np.load(f, allow_pickle=False) as z:
-                results[c.i_k, c.i_phi1] = {k: z[k] for k in z.files}
-            progress.update(int(results[c.i_k, c.i_phi1]["n_grasps"]), computed=False)
+        res = _read_chunk(f, c) if f is not None and f.exists() else None
+        if res is not None:
+            results[c.i_k, c.i_phi1] = res
+            progress.update(int(res["n_grasps"]), computed=False)
         else:
             todo.append(c)
+    writable = [partial is not None]
 
     def done(c: _Chunk, res: dict[str, np.ndarray]) -> None:
         f = _chunk_file(partial, c, inputs)
-        if f is not None:
-            _atomic_savez(f, res)
+        if f is not None and writable[0]:
+            try:
+                _atomic_savez(f, res)
+            except OSError as exc:
+                writable[0] = False
+                warnings.warn(f"grasplib: cannot write partial results to {partial} ({exc}); "
+                              "continuing without (an interrupted run will not resume)",
+                              SweepCacheWarning, stacklevel=4)
         results[c.i_k, c.i_phi1] = res
         progress.update(int(res["n_grasps"]))
 
@@ -580,7 +898,8 @@ def _run_chunks(chunks: list[_Chunk], inputs: dict, executor: Executor | None,
             done(c, _simulate_chunk(c))
         return results
     own = executor is None
-    pool = ProcessPoolExecutor(max_workers=jobs or os.cpu_count()) if own else executor
+    pool = ProcessPoolExecutor(max_workers=jobs or os.cpu_count(), initializer=_worker_init,
+                               initargs=(os.getpid(),)) if own else executor
     futures = {}
     try:
         futures = {pool.submit(_simulate_chunk, c): c for c in todo}
@@ -633,11 +952,13 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
            executor: Executor | None, jobs: int | None, progress: bool,
            out: str | os.PathLike | None) -> Sweep:
     """Shared body of :func:`sweep_length` and :func:`sweep_width`."""
-    if kind not in SWEEP_KINDS:
-        raise ValueError(f"kind must be one of {SWEEP_KINDS}, got {kind!r}")
-    dx = check_positive("dx", dx)
-    mu = check_positive("mu", mu, allow_zero=True)
-    options = options or Options()
+    check_choice("kind", kind, SWEEP_KINDS)
+    dx = check_positive("dx", dx, hi=1.0)
+    mu = check_positive("mu", mu, allow_zero=True, hi=1e3)
+    options = check_instance("options", options, Options, allow_none=True) or Options()
+    check_instance("executor", executor, Executor, allow_none=True)
+    if jobs is not None:
+        check_int("jobs", jobs, 1, 4096)
     second_name = "phi2" if kind == "length" else "aspect"
     axes = {"k_ratio": np.asarray(_floats(k_ratio)), "r": np.asarray(_floats(r)),
             "phi1": np.asarray(_floats(phi1)), second_name: np.asarray(_floats(second))}
@@ -648,16 +969,26 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
             check_array_range(f"{name} (degrees)", values, 0.0, 90.0)
         elif not np.all(np.isfinite(values) & (values > 0)):
             raise ValueError(f"{name} must be finite and positive, got {values.tolist()}")
+    n_cells = math.prod(v.size for v in axes.values())
+    check_count("the number of configurations", n_cells, _MAX_CELLS, "use a coarser grid")
+    check_count("the number of (phi1, second) cells", axes["phi1"].size
+                * axes[second_name].size, _MAX_CELLS // 10, "use a coarser grid")
     inputs = _inputs(kind, {k: v.tolist() for k, v in axes.items()}, mu, dx, options)
     geo = _geometry(kind, axes["phi1"], axes[second_name])
     r_max = float(axes["r"].max())
     ok = geo["valid"]
+    if ok.any():
+        check_count("the number of offsets per configuration",  # n_x is stored as int16
+                    (geo["x_box"][ok].max() + r_max) / dx + 1, 30_000, "use a larger dx")
     n_x = max(int(np.floor((geo["x_box"][ok].max() + r_max) / dx + 1e-9)) + 1, 1) if ok.any() \
         else 1
+    check_count("the size of the per-position arrays (configurations x offsets)",
+                n_cells * n_x, _MAX_POSITIONS, "use a coarser grid or a larger dx")
     chunks = [_Chunk(kind, i_k, i_p, float(k), float(p1), tuple(axes["r"].tolist()),
                      tuple(axes[second_name].tolist()), mu, dx, n_x, options)
               for i_k, k in enumerate(axes["k_ratio"]) for i_p, p1 in enumerate(axes["phi1"])]
     n_grasps = _count_grasps(geo, axes["r"], dx) * axes["k_ratio"].size
+    check_count("the number of grasps", n_grasps, MAX_GRASPS, "use a coarser grid or larger dx")
 
     out_path = None if out is None else Path(out)
     partial = None if out_path is None else _partial_dir(out_path)
@@ -689,8 +1020,13 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
     }
     sweep = Sweep(axes, data, meta)
     if out_path is not None:
-        save_sweep(sweep, out_path)
-        shutil.rmtree(partial, ignore_errors=True)
+        try:
+            save_sweep(sweep, out_path)
+        except OSError as exc:
+            warnings.warn(f"grasplib: cannot write {out_path} ({exc}); the result is returned "
+                          "but not cached", SweepCacheWarning, stacklevel=3)
+        else:
+            shutil.rmtree(partial, ignore_errors=True)
     return sweep
 
 
@@ -784,18 +1120,28 @@ def sweep_width(phi1=_PHI_GRID, aspect=_ASPECT_GRID, k_ratio=(0.1, 1.0, 10.0),
 def load_sweep(name: str, *, path: str | os.PathLike | None = None, recompute: bool = True,
                executor: Executor | None = None, jobs: int | None = None,
                progress: bool = True, **params) -> Sweep:
-    """The cached sweep ``data/sweep_<name>.npz``, recomputed if it is missing or stale.
+    """The cached sweep ``sweep_<name>.npz``, validated, recomputed if missing, stale or corrupt.
+
+    Lookup order (``path`` not given, see :func:`cache_paths`): from a source checkout, the
+    project's ``data/``; installed as a package, the user cache directory
+    (``$XDG_CACHE_HOME/grasplib``, default ``~/.cache/grasplib``), then the caches shipped in
+    the package. The first file that is valid (see :func:`read_sweep`) and current is returned.
+    A recomputed sweep is written to :func:`default_path` (``data/`` of a checkout, else the
+    user cache directory: never into site-packages).
 
     Parameters
     ----------
     name : {'length', 'width'}
         Which study.
     path : path, optional
-        Cache file (default :func:`default_path` ``(name)``).
+        Cache file (only this one is looked at and written).
     recompute : bool
-        If the file is missing or its inputs differ from the expected ones (grid, ``mu``,
-        ``dx``, options, grasplib version, source hash), recompute it (with a message on
-        stderr) and save it; if False, raise :class:`StaleSweepError` instead.
+        If no file is usable -- missing, made with other inputs (grid, ``mu``, ``dx``,
+        options, grasplib version, source hash) or corrupt -- recompute the sweep (a note on
+        stderr, or a :class:`SweepCacheWarning` for a corrupt file, says why) and save it; if
+        the file cannot be written, the result is still returned, with a warning. If False,
+        raise :class:`StaleSweepError` (:class:`CorruptSweepError` for a corrupt file)
+        instead, naming the file and the fix.
     executor, jobs, progress
         As in :func:`sweep_length`, used when recomputing.
     **params
@@ -803,25 +1149,39 @@ def load_sweep(name: str, *, path: str | os.PathLike | None = None, recompute: b
         ``phi2`` or ``aspect``, ``k_ratio``, ``r``, ``mu``, ``dx``, ``options``); the defaults
         are the paper's.
     """
-    if name not in SWEEP_KINDS:
-        raise ValueError(f"name must be one of {SWEEP_KINDS}, got {name!r}")
+    check_choice("name", name, SWEEP_KINDS)
+    if not isinstance(recompute, bool):
+        raise TypeError(f"recompute must be True or False, got {recompute!r}")
     func = sweep_length if name == "length" else sweep_width
-    path = Path(path) if path is not None else default_path(name)
+    candidates = [Path(path)] if path is not None else cache_paths(name)
+    target = candidates[0]
     expected = _expected_inputs(name, func, params)
-    if path.exists():
-        sweep = read_sweep(path)
-        found = sweep.meta.get("inputs", {})
-        diff = _differences(found, expected)
+    reasons, corrupt = [], False
+    for p in candidates:
+        if not p.exists():
+            reasons.append(f"{p} does not exist")
+            continue
+        try:
+            sweep = read_sweep(p)
+        except CorruptSweepError as exc:
+            corrupt = True
+            reasons.append(str(exc).split("; delete ")[0])
+            continue
+        diff = _differences(sweep.meta.get("inputs", {}), expected)
         if not diff:
             return sweep
-        reason = f"{path} is stale (differs in: {', '.join(diff)})"
-    else:
-        reason = f"{path} does not exist"
+        reasons.append(f"{p} is stale (differs in: {', '.join(diff)})")
+    reason = "; ".join(reasons)
     if not recompute:
-        raise StaleSweepError(f"{reason}; run `python -m grasplib sweep {name}` or call "
-                              f"load_sweep({name!r}) with recompute=True")
-    print(f"grasplib: {reason}; recomputing the {name} sweep", file=sys.stderr)
-    return func(**params, executor=executor, jobs=jobs, progress=progress, out=path)
+        error = CorruptSweepError if corrupt else StaleSweepError
+        raise error(f"{reason}; run `python -m grasplib sweep {name}` or call "
+                    f"load_sweep({name!r}) with recompute=True")
+    message = f"grasplib: {reason}; recomputing the {name} sweep into {target}"
+    if corrupt:
+        warnings.warn(message, SweepCacheWarning, stacklevel=2)
+    else:
+        print(message, file=sys.stderr)
+    return func(**params, executor=executor, jobs=jobs, progress=progress, out=target)
 
 
 def _expected_inputs(name: str, func, params: dict) -> dict:
@@ -839,3 +1199,20 @@ def _expected_inputs(name: str, func, params: dict) -> dict:
             second: _floats(a[second])}
     inputs = _inputs(name, grid, a["mu"], a["dx"], a["options"] or Options())
     return json.loads(json.dumps(inputs))
+
+
+#: Functions and classes of this module whose source shapes the cached numbers: their text
+#: goes into :func:`source_hash` (bound here, so monkeypatching them in tests is harmless).
+_HASHED_FUNCTIONS = (range_measures, _finger, _unit, _n_positions, _Chunk, _simulate_chunk,
+                     _empty_chunk, _floats, _assemble, _geometry, _sweep)
+#: The rest of the module (it reads, writes, checks, reports or schedules; never computes a
+#: cached number). tests/test_hardening.py checks that every definition is in one of the two.
+_NOT_HASHED = ("grasp_range", "batch_ranges", "GraspRange", "Sweep", "StaleSweepError",
+               "CorruptSweepError", "SweepCacheWarning", "_n_estimate", "source_hash",
+               "_package_version", "_inputs", "_digest", "_differences", "user_cache_dir",
+               "_in_checkout", "default_path", "cache_paths", "_partial_dir", "_atomic_savez",
+               "_data_digest", "save_sweep", "_Bad", "_load_npz", "_parse_meta",
+               "_expected_layout", "_check_layout", "_check_values", "_validate", "_fix_hint",
+               "read_sweep", "_Progress", "_watch_parent", "_is_alive", "_worker_init",
+               "_read_chunk", "_run_chunks", "_chunk_file", "_executor_name", "_count_grasps",
+               "load_sweep", "_expected_inputs", "sweep_length", "sweep_width")
