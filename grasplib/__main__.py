@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+import tempfile
+from pathlib import Path
 
 __all__ = ["main", "build_parser"]
 
@@ -32,19 +35,46 @@ def _cmd_grasp(args: argparse.Namespace) -> int:
     return 0
 
 
+class UsageError(ValueError):
+    """A bad command-line value; the message names the flag."""
+
+
+def _flag_range(flag: str, value: float, lo: float, hi: float) -> float:
+    """``value`` if it is finite and in ``[lo, hi]``, else :class:`UsageError` naming ``flag``."""
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise UsageError(f"{flag} must be a finite number in [{lo:g}, {hi:g}], got {value!r}")
+    return value
+
+
+def _writable_output(flag: str, out: Path) -> Path:
+    """``out`` if a file can be created beside it (checked before hours of computing)."""
+    if out.is_dir():
+        raise UsageError(f"{flag} {out} is a directory; give a file name such as {out}/x.npz")
+    existing = next(p for p in out.parents if p.exists())
+    if not existing.is_dir():
+        raise UsageError(f"{flag} {out}: cannot write there ({existing} is not a directory)")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=out.parent, prefix=".grasplib-write-test-"):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise UsageError(f"{flag} {out}: cannot write there ({reason})") from None
+    return out
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .sweep import default_path, sweep_length, sweep_width
 
-    if args.step_deg <= 0 or args.step_deg > 90:
-        raise ValueError(f"--step-deg must be in (0, 90], got {args.step_deg}")
-    if args.aspect_step <= 0:
-        raise ValueError(f"--aspect-step must be positive, got {args.aspect_step}")
-    if args.jobs is not None and args.jobs < 1:
-        raise ValueError(f"--jobs must be at least 1, got {args.jobs}")
+    _flag_range("--step-deg", args.step_deg, 0.1, 90.0)
+    _flag_range("--aspect-step", args.aspect_step, 0.001, 2.5)
+    _flag_range("--mu", args.mu, 0.0, 1000.0)
+    if args.jobs is not None and not 1 <= args.jobs <= 4096:
+        raise UsageError(f"--jobs must be an integer in [1, 4096], got {args.jobs}")
     angles = np.round(np.arange(0.0, 90.0 + 1e-9, args.step_deg), 10)
-    out = args.out or default_path(args.kind)
+    out = _writable_output("--out", Path(args.out) if args.out else default_path(args.kind))
     common = {"phi1": angles, "mu": args.mu, "jobs": args.jobs,
               "progress": not args.no_progress, "out": out}
     if args.kind == "length":
@@ -104,13 +134,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``python -m grasplib``."""
+    """Entry point of ``python -m grasplib``.
+
+    Bad values give one line ``error: ...`` naming the flag or parameter on stderr and exit
+    status 2 (argparse's own usage errors also exit 2); a file that cannot be read or written
+    gives one line and status 1; never a traceback.
+    """
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"error:{where} {exc.strerror or exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("\ninterrupted; finished sweep chunks are kept, rerun the same command to resume",
               file=sys.stderr)
