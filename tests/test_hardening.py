@@ -40,13 +40,18 @@ from grasplib.sweep import (
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = {"phi1": (60.0,), "phi2": (0.0, 40.0), "k_ratio": (10.0,), "r": (0.5,)}
-TWO_CHUNKS = {**TINY, "k_ratio": (1.0, 10.0)}
+TWO_CHUNKS = {**TINY, "phi1": (60.0, 90.0)}  # one chunk per phi1
 F = Finger(25, 45)
 
 
 @pytest.fixture(scope="module")
 def tiny() -> sw.Sweep:
     return sweep_length(**TINY, jobs=1, progress=False)
+
+
+@pytest.fixture(scope="module")
+def two_chunks() -> sw.Sweep:
+    return sweep_length(**TWO_CHUNKS, jobs=1, progress=False)
 
 
 @pytest.fixture()
@@ -348,7 +353,8 @@ def _interrupted_run(out: Path, monkeypatch) -> Path:
 
 
 @pytest.mark.parametrize("damage", ["truncated", "garbage", "wrong_shape"])
-def test_damaged_partial_chunk_is_discarded_and_recomputed(damage, tmp_path, monkeypatch):
+def test_damaged_partial_chunk_is_discarded_and_recomputed(damage, tmp_path, monkeypatch,
+                                                           two_chunks: sw.Sweep) -> None:
     out = tmp_path / "s.npz"
     chunk = _interrupted_run(out, monkeypatch)
     if damage == "wrong_shape":
@@ -357,9 +363,8 @@ def test_damaged_partial_chunk_is_discarded_and_recomputed(damage, tmp_path, mon
         DAMAGE[damage][0](chunk)
     with pytest.warns(SweepCacheWarning, match="discarding the damaged partial result"):
         s = sweep_length(**TWO_CHUNKS, jobs=1, progress=False, out=out)
-    direct = sweep_length(**TWO_CHUNKS, jobs=1, progress=False)
     for k in ("outcome", "x_c_max", "mean_force"):
-        np.testing.assert_array_equal(s[k], direct[k])
+        np.testing.assert_array_equal(s[k], two_chunks[k])
     assert not sw._partial_dir(out).exists() and read_sweep(out) is not None
 
 
