@@ -37,12 +37,14 @@ import numpy as np
 from .geometry import Finger
 from .simulate import Options, simulate_batch
 from .sweep import (
+    DATA_DIR,
+    SHIPPED_DATA_DIR,
     GraspRange,
     Sweep,
     _differences,
     _expected_inputs,
     batch_ranges,
-    default_path,
+    cache_paths,
     load_sweep,
     read_sweep,
     sweep_length,
@@ -129,7 +131,9 @@ def study_sweep(name: str, *, fast: bool | None = None) -> Sweep:
     fast = test_mode() if fast is None else fast
     if not fast:
         return load_sweep(name, progress=False)
-    path = default_path(name)
+    # the first cache that exists in the lookup order (installed: user cache, then shipped)
+    paths = cache_paths(name)
+    path = next((q for q in paths if q.is_file()), paths[0])
     sweep = read_sweep(path)
     func = sweep_length if name == "length" else sweep_width
     diff = _differences(sweep.meta.get("inputs", {}), _expected_inputs(name, func, {}))
@@ -1152,7 +1156,9 @@ EXPERIMENT_COLUMNS = (
 #: measurements are available).
 #:
 #: :meta hide-value:
-EXPERIMENT_TEMPLATE = Path(__file__).resolve().parent.parent / "data" / "experiment_template.csv"
+EXPERIMENT_TEMPLATE = next(
+    (d / "experiment_template.csv" for d in (DATA_DIR, SHIPPED_DATA_DIR)
+     if (d / "experiment_template.csv").is_file()), DATA_DIR / "experiment_template.csv")
 
 
 @dataclass
