@@ -25,6 +25,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from .codes import Case, Event, labels
+from .geometry import tip_inverse_kinematics
 
 __all__ = [
     "CASES",
@@ -379,12 +380,9 @@ def _eval_tip_stick(p, y, aux, opts):
     py = aux["psy"] - (y - aux["ys"])
     alpha = aux["alpha_s"]
     rho = np.hypot(px, py)
-    cg = (rho * rho) / (2 * p.l * p.l) - 1.0
-    ok = np.abs(cg) <= 1.0
-    gamma = p.elbow * np.arccos(np.clip(cg, -1.0, 1.0))
+    q1, q2, ok = tip_inverse_kinematics(px, py, p.l, p.elbow)
+    gamma = q2 - q1
     psi = np.arctan2(py, px)
-    q1 = psi - 0.5 * gamma
-    q2 = q1 + gamma
     th1, th2 = q1 - p.phi1, gamma - p.phi2
     c2, s2 = np.cos(q2 - alpha), np.sin(q2 - alpha)
     c1, s1 = np.cos(psi - alpha), np.sin(psi - alpha)

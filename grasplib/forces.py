@@ -22,7 +22,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .geometry import Finger
+from .geometry import Finger, n_offsets
 from .simulate import O_SOLVER_FAILURE, OUTCOMES, Options, simulate_batch
 from .sweep import Sweep, batch_ranges
 from .tables import CONFIGURATIONS, PUBLISHED, RADII
@@ -132,8 +132,8 @@ def reference_agreement(phi1: Sequence[float], phi2: Sequence[float],
             x_box = math.cos(math.radians(p1)) + math.cos(math.radians(p1 + p2))
             for k in k_ratios:
                 for r in radii:
-                    n = int(math.floor((max(x_box, 0.0) + r) / dx + 1e-9))
-                    rows += [(p1, p2, k, r, round(i * dx, 12)) for i in range(n + 1)]
+                    n = int(n_offsets(max(x_box, 0.0), r, dx))
+                    rows += [(p1, p2, k, r, round(i * dx, 12)) for i in range(n)]
     a = np.array(rows, dtype=float).reshape(-1, 5)
     res = simulate_batch(a[:, 0], a[:, 1], a[:, 2], mu, a[:, 3], a[:, 4])
     names = res.outcome_names()
@@ -192,7 +192,7 @@ def lock_scan(phi1: Sequence[float], phi2: Sequence[float], k_ratio: Sequence[fl
             p1s, p2s, xs = [], [], []
             for p1, p2 in grid:
                 f = Finger(p1, p2, k, mu)
-                n = int(np.floor((f.x_box + r) / dx + 1e-9)) + 1
+                n = int(n_offsets(f.x_box, r, dx))
                 p1s += [p1] * n
                 p2s += [p2] * n
                 xs += list(np.arange(n) * dx)

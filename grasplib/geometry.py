@@ -7,8 +7,10 @@ Conventions (used throughout :mod:`grasplib`)
   centreline towards the simulated finger. The other finger is its mirror image (not simulated).
 * Absolute link angles, counter-clockwise from ``+x``: ``q1 = phi1 + theta1`` and
   ``q2 = q1 + phi2 + theta2``. A negative deflection ``theta`` opens the finger.
-* Both links have length ``l``. Public functions take angles in degrees; the ``_rad`` helpers
-  and everything in :mod:`grasplib.contact` work in radians.
+* Both links have length ``l``. :class:`Finger` and the parameterisations take angles in
+  degrees; the kinematic primitives (:func:`forward_kinematics`,
+  :func:`tip_inverse_kinematics`, :func:`first_contact`) and everything in
+  :mod:`grasplib.contact` work in radians.
 * A point of the circle with centre ``C`` is named by its angle ``alpha``:
   ``P = C + r (sin alpha, -cos alpha)``; ``alpha = 0`` is the point nearest the grasper.
 """
@@ -36,6 +38,8 @@ __all__ = [
     "Finger",
     "forward_kinematics",
     "tip_inverse_kinematics",
+    "series_stiffness",
+    "n_offsets",
     "bounding_box",
     "phi2_for_aspect",
     "first_contact",
@@ -58,19 +62,32 @@ def forward_kinematics(q1, q2, l=1.0):
     return j2x, j2y, j2x + l * np.cos(q2), j2y + l * np.sin(q2)
 
 
-def tip_inverse_kinematics(x2, y2, l=1.0):
-    """Absolute link angles that put the tip at ``(x2, y2)``, elbow branch ``gamma >= 0``.
+def tip_inverse_kinematics(x2, y2, l=1.0, elbow=1.0):
+    """Absolute link angles that put the tip at ``(x2, y2)``.
 
-    ``gamma = q2 - q1`` is the relative angle of joint 2 (eq. 1 of the paper). Returns
-    ``(q1, q2, ok)`` in radians; ``ok`` is False where the point is out of reach (``|P| > 2 l``).
+    ``gamma = q2 - q1`` is the relative angle of joint 2 (eq. 1 of the paper); ``elbow``
+    (+1 or -1, broadcast) picks the branch ``elbow * gamma >= 0``. Returns ``(q1, q2, ok)`` in
+    radians; ``ok`` is False where the point is out of reach (``|P| > 2 l``).
     """
     x2 = np.asarray(x2, dtype=float)
     y2 = np.asarray(y2, dtype=float)
     cg = (x2 * x2 + y2 * y2) / (2.0 * l * l) - 1.0
     ok = (cg <= 1.0) & (cg >= -1.0)
-    gamma = np.arccos(np.clip(cg, -1.0, 1.0))
+    gamma = elbow * np.arccos(np.clip(cg, -1.0, 1.0))
     q1 = np.arctan2(y2, x2) - 0.5 * gamma
     return q1, q1 + gamma, ok
+
+
+def series_stiffness(k1, k2):
+    """Stiffness ``k_T = k1 k2 / (k1 + k2)`` of the two joint springs in series (eq. 6 of the
+    paper), the unit in which forces are normalised (``f l / k_T``). Any consistent unit."""
+    return k1 * k2 / (k1 + k2)
+
+
+def n_offsets(x_box, r, dx):
+    """Number of object offsets ``x_c = 0, dx, 2 dx, ...`` up to ``x_box + r`` (at least one),
+    the grid of every grasp range. All three in the same unit."""
+    return np.maximum(np.floor((np.asarray(x_box) + r) / dx + 1e-9).astype(int) + 1, 1)
 
 
 def bounding_box(phi1_deg, phi2_deg, l=1.0):
@@ -183,7 +200,7 @@ class Finger:
     @property
     def k_total(self) -> float | None:
         """Series stiffness ``k_T = k1 k2 / (k1 + k2)`` (N m / rad), or None (eq. 6)."""
-        return None if self.k1 is None else self.k1 / (1.0 + self.k_ratio)
+        return None if self.k1 is None else float(series_stiffness(self.k1, self.k2))
 
     @property
     def x_box(self) -> float:

@@ -33,6 +33,7 @@ import numpy as np
 from scipy.optimize import root
 
 from .codes import Outcome
+from .geometry import n_offsets, series_stiffness
 
 __all__ = ["reference_simulate", "reference_grasp_range", "OUTCOMES", "FIRST_CONTACTS"]
 
@@ -684,7 +685,7 @@ def reference_simulate(
         float(max_travel),
     )
     g.run()
-    k_t = g.k1 * K2 / (g.k1 + K2)
+    k_t = series_stiffness(g.k1, K2)
     sol = g.sol
     th1 = math.degrees(sol.th1) if sol is not None else 0.0
     th2 = math.degrees(sol.th2) if sol is not None else 0.0
@@ -732,8 +733,7 @@ def reference_grasp_range(
     """
     p1, p2 = math.radians(phi1), math.radians(phi2)
     x_box = L * math.cos(p1) + L * math.cos(p1 + p2)
-    n = int(math.floor((x_box + r) / dx + 1e-9))
-    xs = np.round(np.arange(n + 1) * dx, 12)
+    xs = np.round(np.arange(int(n_offsets(x_box, r, dx))) * dx, 12)
     runs = [reference_simulate(phi1, phi2, k_ratio, mu, r, float(x), dy=dy) for x in xs]
     success = np.array([run["success"] for run in runs], dtype=bool)
     force = np.array([run["max_force"] for run in runs], dtype=float)

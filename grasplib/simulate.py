@@ -61,6 +61,7 @@ from .geometry import (
     Finger,
     first_contact,
     forward_kinematics,
+    series_stiffness,
 )
 
 __all__ = [
@@ -988,7 +989,7 @@ class _Engine:
 
     def result(self) -> BatchResult:
         p = self.p
-        kt = p.k1 * p.k2 / (p.k1 + p.k2)
+        kt = series_stiffness(p.k1, p.k2)
         hist = _histories(self.rows, self.n, p) if self.record else None
         return BatchResult(
             outcome=self.outcome.copy(),
@@ -1040,7 +1041,7 @@ def _histories(rows: list[_Row], n, p) -> list:
         cols = _Row(*(np.concatenate([np.broadcast_to(getattr(r, k), r.grasp.shape)
                                       for r in rows]) for k in _Row._fields))
     gi, y, q1, q2, case, px, py, alpha, fN, fT, fR, evc = cols
-    kt = p.k1 * p.k2 / (p.k1 + p.k2)
+    kt = series_stiffness(p.k1, p.k2)
     out = []
     case_names = np.array(C.CASES, dtype=object)
     event_names = np.array(C.EVENTS, dtype=object)
@@ -1188,7 +1189,8 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
     y = h.y[-1] + np.linspace(0.0, distance, n)
     cy = y0 - y
     # link 1 alone, link 2 at its rest angle
-    ev = C.evaluate(C.L1, p, y, {"u": np.zeros(n), "sigma": np.zeros(n)}, Options())
+    ev = C.evaluate(C.L1, p, y, {"u": np.zeros(n), "sigma": np.zeros(n)},
+                    grasp.options)
     q1, q2, fn1 = ev.q1, ev.q2, ev.fN
     fn2 = np.zeros(n)
     ok = ev.ok & ~(ev.event == C.E_TO_L2)
@@ -1210,7 +1212,7 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
             i = int(np.argmax(bad[1:])) + 1
             if i < end:
                 end, ended_by = i, name
-    kt = k1 * k2 / (k1 + k2)
+    kt = series_stiffness(k1, k2)
     sl = slice(0, max(end, 1))
     return ContinuedTravel(
         y=y[sl], theta1=np.degrees(q1[sl]) - f.phi1,

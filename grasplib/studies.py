@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry import Finger
+from .geometry import Finger, series_stiffness
 from .simulate import Options, simulate_batch
 from .sweep import (
     DATA_DIR,
@@ -1226,7 +1226,7 @@ def load_experiment(path: str | os.PathLike | None = None) -> Experiment:
     k1, k2 = col["k1_mNm_per_deg"] * to_si, col["k2_mNm_per_deg"] * to_si
     length = col["link_length_m"]
     with np.errstate(invalid="ignore", divide="ignore"):
-        k_t = k1 * k2 / (k1 + k2)
+        k_t = series_stiffness(k1, k2)
         force_norm = col["mean_force_N"] * length / k_t
         ratio = k1 / k2
     return Experiment(col["phi1_deg"], col["phi2_deg"], ratio, col["r_m"] / length,

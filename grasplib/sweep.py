@@ -33,7 +33,7 @@ from ._checks import (
     check_int,
     check_positive,
 )
-from .geometry import CONTACT_KINDS, Finger
+from .geometry import CONTACT_KINDS, Finger, n_offsets
 from .simulate import O_SOLVER_FAILURE, OUTCOMES, SUCCESS_OUTCOMES, Options, simulate_batch
 
 __all__ = [
@@ -394,7 +394,7 @@ def _unit(kind: str, finger: Finger) -> float:
 
 def _n_positions(finger: Finger, r_abs: float, unit: float, dx: float) -> int:
     """Number of offsets ``x_c = 0, dx, ... <= x_box + r`` (as in :func:`grasp_range`)."""
-    return max(int(np.floor((finger.x_box + r_abs) / unit / dx + 1e-9)) + 1, 1)
+    return int(n_offsets(finger.x_box / unit, r_abs / unit, dx))
 
 
 def _n_estimate(finger: Finger, r_abs: float, unit: float, dx: float) -> float:
@@ -980,8 +980,7 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
     if ok.any():
         check_count("the number of offsets per configuration",  # n_x is stored as int16
                     (geo["x_box"][ok].max() + r_max) / dx + 1, 30_000, "use a larger dx")
-    n_x = max(int(np.floor((geo["x_box"][ok].max() + r_max) / dx + 1e-9)) + 1, 1) if ok.any() \
-        else 1
+    n_x = int(n_offsets(geo["x_box"][ok].max(), r_max, dx)) if ok.any() else 1
     check_count("the size of the per-position arrays (configurations x offsets)",
                 n_cells * n_x, _MAX_POSITIONS, "use a coarser grid or a larger dx")
     chunks = [_Chunk(kind, i_k, i_p, float(k), float(p1), tuple(axes["r"].tolist()),
@@ -1042,7 +1041,7 @@ def _count_grasps(geo: dict[str, np.ndarray], r: np.ndarray, dx: float) -> int:
     """Number of grasps per stiffness ratio (for the progress bar; approximate is fine)."""
     ok = geo["valid"]
     xb = geo["x_box"][ok]
-    return int(sum(np.maximum(np.floor((xb + rn) / dx + 1e-9) + 1, 1).sum() for rn in r))
+    return int(sum(n_offsets(xb, rn, dx).sum() for rn in r))
 
 
 def sweep_length(phi1=_PHI_GRID, phi2=_PHI_GRID, k_ratio=(0.1, 1.0, 10.0), r=(0.1, 0.5, 0.9),
