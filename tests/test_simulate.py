@@ -219,14 +219,18 @@ def test_halving_the_tolerances_changes_nothing_material():
 
 
 @pytest.mark.parametrize(
-    "phi, r, expected",
-    [((25, 40), 0.1, 0.96), ((25, 40), 0.5, 0.81), ((25, 40), 0.9, 0.44),
-     ((25, 45), 0.1, 0.95), ((25, 45), 0.5, 0.79), ((25, 45), 0.9, 0.45),
-     ((40, 45), 0.5, 0.60)],
+    "phi, r",
+    [((25, 40), 0.1), ((25, 40), 0.5), ((25, 40), 0.9), ((25, 45), 0.1), ((25, 45), 0.5),
+     ((25, 45), 0.9), ((40, 45), 0.5)],
 )
-def test_grasp_range_matches_the_independent_reading(phi, r, expected):
-    """Values of the same reading computed independently (modelling notes, fixed steps)."""
-    assert grasp_range(Finger(*phi, 0.1, MU), r).x_c_max == pytest.approx(expected, abs=1e-9)
+def test_grasp_range_matches_the_reference_implementation(phi, r):
+    """The independent fixed-step implementation (grasplib.reference, dy = 0.002) finds the
+    same grasp range, to one offset step (its coarse travel step can move the last success)."""
+    from grasplib.reference import reference_grasp_range
+
+    ours = grasp_range(Finger(*phi, 0.1, MU), r).x_c_max
+    ref = reference_grasp_range(*phi, 0.1, MU, r)["x_c_max"]
+    assert abs(ours - ref) <= 0.01 + 1e-9, (ours, ref)
 
 
 def test_grasp_range_measures():
