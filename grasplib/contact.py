@@ -34,6 +34,8 @@ __all__ = [
     "Eval",
     "evaluate",
     "encloses",
+    "enclosure_angles",
+    "wrap_pose",
     "wrap_test",
     "solve_tip_slide",
     "solve_tip_slide_from_rest",
@@ -192,24 +194,33 @@ def link2_penetrates(q1, q2, cx, cy, r, l):
     return inner | ((t > l) & (tip_d < r - TWO_POINT_TOL * l))
 
 
-def encloses(q1, tx, ty, cx, cy):
-    """Enclosure test at two-point contact (mirror symmetry about the vertical through C).
+def enclosure_angles(q1, tx, ty, cx, cy):
+    """The two contact angles of the enclosure test and its verdict.
 
     The link-1 contact lies at angle ``alpha_1 = q1`` on the circle; the second point (tip) at
     ``alpha_T``, unwrapped counter-clockwise from ``alpha_1``. With the mirrored contacts of the
     other finger the four points span more than 180 degrees iff ``alpha_1 < 90 < alpha_T``.
+    Returns ``(alpha_1, alpha_T, ok)`` (radians).
     """
     a_t = _contact_angle(tx, ty, cx, cy)
     a_t = q1 + np.mod(a_t - q1, 2.0 * np.pi)
-    return (q1 < HALF_PI) & (a_t > HALF_PI)
+    return q1, a_t, (q1 < HALF_PI) & (a_t > HALF_PI)
 
 
-def wrap_test(q1, cx, cy, r, l, point="tip"):
-    """Link-1 contact rule: actuate joint 2 (link 1 held) until link 2 meets the object.
+def encloses(q1, tx, ty, cx, cy):
+    """Enclosure test at two-point contact (mirror symmetry about the vertical through C),
+    see :func:`enclosure_angles`."""
+    return enclosure_angles(q1, tx, ty, cx, cy)[2]
 
-    Link 2 turns counter-clockwise about joint 2 and stops on the far tangent (if it reaches)
-    or with its tip on the circle. ``point='tip'`` tests the tip of the turned link (default),
-    ``point='contact'`` tests the point where link 2 touches. Returns a bool array.
+
+def wrap_pose(q1, cx, cy, r, l=1.0):
+    """Where link 2 stops when joint 2 is actuated with link 1 held at ``q1``.
+
+    Link 2 turns counter-clockwise about joint 2 until it touches the circle: on the far
+    tangent line from joint 2 if that tangent is no longer than the link, else with its tip.
+    Returns ``(q2, reaches, tangent, tangent_len)``: the absolute angle of link 2 (radians),
+    whether link 2 reaches the object at all, whether it stops on the tangent, and the
+    length of that tangent (the contact's distance from joint 2 when it does).
     """
     j2x, j2y = l * np.cos(q1), l * np.sin(q1)
     dx, dy = cx - j2x, cy - j2y
@@ -221,7 +232,17 @@ def wrap_test(q1, cx, cy, r, l, point="tip"):
         q_tan = beta - np.arcsin(np.clip(r / dist, -1.0, 1.0))
         q_tip = beta - np.arccos(np.clip((l * l + dist * dist - r * r) / (2 * l * dist), -1, 1))
     tangent = tangent_len <= l
-    q2 = np.where(tangent, q_tan, q_tip)
+    return np.where(tangent, q_tan, q_tip), reach, tangent, tangent_len
+
+
+def wrap_test(q1, cx, cy, r, l, point="tip"):
+    """Link-1 contact rule: actuate joint 2 (link 1 held) until link 2 meets the object
+    (:func:`wrap_pose`) and apply the enclosure test. ``point='tip'`` tests the tip of the
+    turned link (default), ``point='contact'`` the point where link 2 touches. Returns a bool
+    array.
+    """
+    q2, reach, tangent, tangent_len = wrap_pose(q1, cx, cy, r, l)
+    j2x, j2y = l * np.cos(q1), l * np.sin(q1)
     if point == "tip":
         px, py = j2x + l * np.cos(q2), j2y + l * np.sin(q2)
     else:

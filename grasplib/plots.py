@@ -34,6 +34,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Arc, Circle, Rectangle
 
+from . import contact as C
 from .geometry import Finger
 from .simulate import Grasp, History
 
@@ -222,27 +223,10 @@ def state_at(grasp: Grasp, i: int) -> State:
 
 
 def wrap_pose(q1: float, cx: float, cy: float, r: float) -> tuple[float, bool, bool]:
-    """Where link 2 stops when joint 2 is actuated with link 1 held (unit links).
-
-    Link 2 turns counter-clockwise about joint 2 until it touches the circle: on the far
-    tangent line from joint 2 if that tangent is no longer than the link, else with its tip.
-    Returns ``(q2, reaches, tangent)``: the absolute angle of link 2, whether link 2 reaches
-    the object at all, and whether it stops on the tangent. Mirrors
-    :func:`grasplib.contact.wrap_test`, which only returns the verdict.
-    """
-    jx, jy = math.cos(q1), math.sin(q1)
-    dx, dy = cx - jx, cy - jy
-    dist = math.hypot(dx, dy)
-    beta = math.atan2(dy, dx)
-    reaches = dist - r <= 1.0
-    tan_len = math.sqrt(max(dist * dist - r * r, 0.0))
-    tangent = tan_len <= 1.0
-    if tangent:
-        q2 = beta - math.asin(min(r / dist, 1.0))
-    else:
-        c = (1.0 + dist * dist - r * r) / (2.0 * dist)
-        q2 = beta - math.acos(max(-1.0, min(1.0, c)))
-    return q2, reaches, tangent
+    """Where link 2 stops when joint 2 is actuated with link 1 held (unit links): ``(q2,
+    reaches, tangent)`` as floats, from :func:`grasplib.contact.wrap_pose`."""
+    q2, reaches, tangent, _ = C.wrap_pose(q1, cx, cy, r)
+    return float(q2), bool(reaches), bool(tangent)
 
 
 # --------------------------------------------------------------------------- primitives
@@ -310,9 +294,10 @@ def draw_enclosure(ax: Axes, s: State, alpha_tip: float) -> bool:
     other finger's contacts are the mirror images about the vertical through the centre. Returns
     whether the four points enclose more than 180 degrees (``alpha_1 < 90 < alpha_T``).
     """
-    a1 = s.q1
-    at = a1 + (alpha_tip - a1) % (2 * math.pi)
-    ok = a1 < math.pi / 2 < at
+    # the verdict of the engine's test, from the tip's angle (a point at that angle)
+    a1, at, ok = C.enclosure_angles(s.q1, s.cx + math.sin(alpha_tip), s.cy - math.cos(alpha_tip),
+                                    s.cx, s.cy)
+    a1, at, ok = float(a1), float(at), bool(ok)
     r = s.r
     pts = [a1, at, -a1, -at]
     for a in pts:
