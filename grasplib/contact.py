@@ -137,19 +137,18 @@ def at_limit(q1, q2, l, rule="face"):
     middle joint is much softer than its base can run into the gripper: the tip swung behind
     the face (``y_tip < 0``), or link 1 turned past the centreline (``q1 > 90 deg``), where it
     meets its mirror image, the other finger (the model assumes the fingers never touch).
+    ``l`` is not needed (the tip height is compared with 0).
     """
-    flat = q1 < 0.0
-    if rule == "face":
-        flat = flat | (np.sin(q1) + np.sin(q2) < 0.0) | (q1 > HALF_PI)
-    return flat
+    return limit_margin(q1, q2, rule) < 0.0
 
 
 def limit_margin(q1, q2, rule="face"):
     """Signed clearance from the deflection limit of :func:`at_limit` (negative beyond it):
-    ``q1`` (rad), the tip height over the face (units of ``l``) and ``pi/2 - q1``."""
+    the least of ``q1`` (rad), the tip height over the face (units of ``l``) and
+    ``pi/2 - q1``; a NaN part is left out, as a test that fails."""
     m = q1
     if rule == "face":
-        m = np.minimum(np.minimum(m, np.sin(q1) + np.sin(q2)), HALF_PI - q1)
+        m = np.fmin(np.fmin(m, np.sin(q1) + np.sin(q2)), HALF_PI - q1)
     return m
 
 
@@ -170,9 +169,7 @@ def _margin(*parts):
 
 def link1_penetrates(q1, cx, cy, r, l):
     """True where the circle overlaps the interior of link 1 (two-point contact)."""
-    d = -cx * np.sin(q1) + cy * np.cos(q1)
-    t = cx * np.cos(q1) + cy * np.sin(q1)
-    return (np.abs(d) < r - TWO_POINT_TOL * l) & (t >= 0.0) & (t <= l)
+    return link1_margin(q1, cx, cy, r, l) < 0.0
 
 
 def link1_gap(q1, cx, cy, r, l):
@@ -417,9 +414,10 @@ def _eval_tip_stick(p, y, aux, opts):
     ok &= np.isfinite(fN) & np.isfinite(fT)
     mu = p.mu * opts.static_friction  # the stuck tip holds up to the static coefficient
     ev = np.zeros(y.shape, dtype=np.int8)
+    two, lim = link1_margin(q1, p.xc, cy, p.r, p.l), limit_margin(q1, q2, opts.limit)
     ev[s2 < 0.0] = E_TO_L2
-    ev[link1_penetrates(q1, p.xc, cy, p.r, p.l)] = E_TWO_POINT
-    ev[at_limit(q1, q2, p.l, opts.limit)] = E_LIMIT
+    ev[two < 0.0] = E_TWO_POINT
+    ev[lim < 0.0] = E_LIMIT
     slip = np.abs(fT) > mu * fN
     pull = (fN < 0.0) & (np.abs(fT) <= mu * np.abs(fN))
     ev[slip] = E_SLIP
@@ -427,21 +425,22 @@ def _eval_tip_stick(p, y, aux, opts):
     fR = np.hypot(fN, fT)
     with np.errstate(invalid="ignore"):  # inf - inf where the stuck state is singular
         cone = (mu * fN - np.abs(fT)) * p.l / p.k2
-    margin = _margin(s2, link1_margin(q1, p.xc, cy, p.r, p.l), limit_margin(q1, q2, opts.limit),
-                     cone)
-    return Eval(ok, aux["u"], q1, q2, px, py, alpha, fN, fT, fR, ev, aux["sigma"], margin)
+    return Eval(ok, aux["u"], q1, q2, px, py, alpha, fN, fT, fR, ev, aux["sigma"],
+                _margin(s2, two, lim, cone))
 
 
 def _tip_slide_events(p, y, q1, q2, alpha, fN, opts):
-    cy = p.y0 - y
+    """Events of the sliding tip and their clearance (see :class:`Eval`)."""
     rel = _wrap(q2 - alpha)
+    off, back = np.cos(rel), np.sin(rel)
+    two, lim = link1_margin(q1, p.xc, p.y0 - y, p.r, p.l), limit_margin(q1, q2, opts.limit)
     ev = np.zeros(y.shape, dtype=np.int8)
-    ev[np.cos(rel) < 0.0] = E_SLID_OFF
-    ev[np.sin(rel) < 0.0] = E_TO_L2
-    ev[link1_penetrates(q1, p.xc, cy, p.r, p.l)] = E_TWO_POINT
-    ev[at_limit(q1, q2, p.l, opts.limit)] = E_LIMIT
+    ev[off < 0.0] = E_SLID_OFF
+    ev[back < 0.0] = E_TO_L2
+    ev[two < 0.0] = E_TWO_POINT
+    ev[lim < 0.0] = E_LIMIT
     ev[fN < 0.0] = E_SEPARATE
-    return ev
+    return ev, _margin(off, back, two, lim, fN * p.l / p.k2)
 
 
 def _eval_tip_slide(p, y, aux, opts):
@@ -457,11 +456,8 @@ def _eval_tip_slide(p, y, aux, opts):
     py = p.l * (np.sin(q1) + np.sin(q2))
     ok &= np.isfinite(fN) & np.isfinite(q1) & np.isfinite(q2)
     fT = sigma * p.mu * fN
-    ev = _tip_slide_events(p, y, q1, q2, alpha, fN, opts)
+    ev, margin = _tip_slide_events(p, y, q1, q2, alpha, fN, opts)
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
-    rel = _wrap(q2 - alpha)
-    margin = _margin(np.cos(rel), np.sin(rel), link1_margin(q1, p.xc, p.y0 - y, p.r, p.l),
-                     limit_margin(q1, q2, opts.limit), fN * p.l / p.k2)
     return Eval(ok, alpha, q1, q2, px, py, alpha, fN, fT, fR, ev, sigma, margin)
 
 
@@ -492,10 +488,11 @@ def _eval_link2(p, y, aux, opts):
     ok &= np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
     cy = p.y0 - y
     ev = np.zeros(y.shape, dtype=np.int8)
+    two, lim = link1_margin(q1, p.xc, cy, p.r, p.l), limit_margin(q1, q2, opts.limit)
     ev[s > p.l] = E_TO_TK
-    ev[link1_penetrates(q1, p.xc, cy, p.r, p.l)] = E_TWO_POINT
+    ev[two < 0.0] = E_TWO_POINT
     ev[s < 0.0] = E_TO_J2
-    ev[at_limit(q1, q2, p.l, opts.limit)] = E_LIMIT
+    ev[lim < 0.0] = E_LIMIT
     ev[fN < 0.0] = E_SEPARATE
     j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
     px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
@@ -503,8 +500,7 @@ def _eval_link2(p, y, aux, opts):
     near = s < 0.05 * p.l
     branch = np.where(near, elbow_branch(q1, p.xc, cy), 0.0)
     u = np.where(near, s, q1)
-    margin = _margin((p.l - s) / p.l, s / p.l, link1_margin(q1, p.xc, cy, p.r, p.l),
-                     limit_margin(q1, q2, opts.limit), fN * p.l / p.k2)
+    margin = _margin((p.l - s) / p.l, s / p.l, two, lim, fN * p.l / p.k2)
     return Eval(ok, u, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev, branch, margin)
 
 
@@ -528,11 +524,11 @@ def _eval_joint2(p, y, aux, opts):
     along1 = dx * np.cos(q1) + dy * np.sin(q1)
     ev[along2 > band] = E_TO_L2
     ev[along1 < -band] = E_TO_L1
-    ev[at_limit(q1, q2, p.l, opts.limit)] = E_LIMIT
+    lim = limit_margin(q1, q2, opts.limit)
+    ev[lim < 0.0] = E_LIMIT
     ev[fN < 0.0] = E_SEPARATE
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
-    margin = _margin((band - along2) / p.l, (along1 + band) / p.l,
-                     limit_margin(q1, q2, opts.limit), fN * p.l / p.k2)
+    margin = _margin((band - along2) / p.l, (along1 + band) / p.l, lim, fN * p.l / p.k2)
     return Eval(ok, aux["u"], q1, q2, j2x, j2y, alpha, fN, p.mu * fN, fR, ev, aux["sigma"],
                 margin)
 
@@ -561,11 +557,11 @@ def _eval_link1(p, y, aux, opts):
     meets = link2_penetrates(q1, q2, p.xc, cy, p.r, p.l) & (a1 <= p.l)
     ev[meets] = E_TWO_POINT
     discrete |= meets
-    ev[at_limit(q1, q2, p.l, opts.limit)] = E_LIMIT
+    lim = limit_margin(q1, q2, opts.limit)
+    ev[lim < 0.0] = E_LIMIT
     ev[th1 > 0.0] = E_SEPARATE
     px, py = a1 * np.cos(q1), a1 * np.sin(q1)
-    margin = _margin(np.where(discrete, -1.0, 1.0), (p.l - a1) / p.l,
-                     limit_margin(q1, q2, opts.limit), -th1)
+    margin = _margin(np.where(discrete, -1.0, 1.0), (p.l - a1) / p.l, lim, -th1)
     return Eval(ok, aux["u"], q1, q2, px, py, q1, fN, p.mu * fN, fR, ev, aux["sigma"],
                 margin)
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import re
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -288,9 +289,9 @@ def served_page_report(browser, url: str) -> PageReport:
     return report
 
 
-def phone_menu(browser, path: Path) -> MenuReport:
-    """Open ``path`` at phone width, click the visible menu button, count visible chapters."""
-    report = MenuReport(url=path.resolve().as_uri())
+@contextmanager
+def _phone_page(browser, path: Path):
+    """``path`` opened at 390x844 (local files only, meta refresh followed); the page."""
     context = browser.new_context(viewport=PHONE)
     try:
         context.route(
@@ -298,10 +299,19 @@ def phone_menu(browser, path: Path) -> MenuReport:
             lambda r: r.continue_() if r.request.url.startswith(LOCAL_SCHEMES) else r.abort(),
         )
         page = context.new_page()
-        page.goto(report.url, wait_until="load")
+        page.goto(path.resolve().as_uri(), wait_until="load")
         redirect = _meta_refresh_target(path)
         if redirect:
             page.wait_for_url(redirect, wait_until="load", timeout=10_000)
+        yield page
+    finally:
+        context.close()
+
+
+def phone_menu(browser, path: Path) -> MenuReport:
+    """Open ``path`` at phone width, click the visible menu button, count visible chapters."""
+    report = MenuReport(url=path.resolve().as_uri())
+    with _phone_page(browser, path) as page:
         report.links = page.locator("nav.bd-links a.reference").count()
         report.visible_before = page.evaluate(_VISIBLE_LINKS_JS)
         for button in page.locator(".primary-toggle").all():
@@ -315,8 +325,6 @@ def phone_menu(browser, path: Path) -> MenuReport:
                 page.wait_for_timeout(300)  # let the slide-in transition finish
                 report.visible_after = page.evaluate(_VISIBLE_LINKS_JS)
                 break
-    finally:
-        context.close()
     return report
 
 
@@ -332,22 +340,10 @@ class PhoneReport:
 def phone_fit(browser, path: Path) -> PhoneReport:
     """Open ``path`` at 390x844, wait for MathJax, and measure what does not fit."""
     report = PhoneReport(url=path.resolve().as_uri())
-    context = browser.new_context(viewport=PHONE)
-    try:
-        context.route(
-            "**/*",
-            lambda r: r.continue_() if r.request.url.startswith(LOCAL_SCHEMES) else r.abort(),
-        )
-        page = context.new_page()
-        page.goto(report.url, wait_until="load")
-        redirect = _meta_refresh_target(path)
-        if redirect:
-            page.wait_for_url(redirect, wait_until="load", timeout=10_000)
+    with _phone_page(browser, path) as page:
         _wait_for_mathjax(page, PageReport(url=report.url))
         report.document_width = page.evaluate("() => document.documentElement.scrollWidth")
         report.overflows = page.evaluate(_OVERFLOW_JS)
-    finally:
-        context.close()
     return report
 
 
