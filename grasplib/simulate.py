@@ -298,6 +298,10 @@ class _Engine:
     max_iter = 200_000
     max_events = 60
     max_stalls = 40
+    # a long batch is fed through a working set of at most `width` grasps, topped up when
+    # fewer than `refill * width` are running: memory stays bounded and numpy calls large
+    width = 65_536
+    refill = 0.5
 
     def __init__(self, p: C.Params, opts: Options, record: bool):
         self.p, self.opts, self.record = p, opts, record
@@ -879,11 +883,16 @@ class _Engine:
         y0, kind = first_contact(p.phi1, p.phi2, p.r, p.xc, p.l)
         p.y0 = np.where(np.isfinite(y0), y0, 0.0)
         self.first[:] = kind
-        self.start_contact(np.arange(self.n), kind, np.zeros(self.n))
         tol = self.opts.event_tol * p.l
         hmax = self.opts.max_step * p.l
+        started = 0  # grasps 0 .. started - 1 have begun
         for _ in range(self.max_iter):
-            act = np.nonzero(self.outcome == O_RUNNING)[0]
+            act = np.nonzero(self.outcome[:started] == O_RUNNING)[0]
+            if started < self.n and act.size < self.refill * self.width:
+                new = np.arange(started, min(self.n, started + self.width - act.size))
+                started += new.size
+                self.start_contact(new, kind[new], np.zeros(new.size))
+                act = np.nonzero(self.outcome[:started] == O_RUNNING)[0]
             if act.size == 0:
                 break
             for case in np.unique(self.case[act]):

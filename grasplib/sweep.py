@@ -231,15 +231,20 @@ def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float
 #
 # A sweep is a grid of configurations (k_ratio, r, phi1, phi2 or aspect), each simulated at the
 # object positions x_c = 0, dx, 2 dx, ... <= x_box + r exactly as :func:`grasp_range` does. The
-# work is split into chunks (one phi1 value and one k_ratio value each, all radii and all values
-# of the second angle axis: one big :func:`simulate_batch` call per chunk), run on an executor and,
-# when an output file is given, saved chunk by chunk so that an interrupted run resumes.
+# work is split into chunks (one k_ratio value and a run of consecutive phi1 values holding about
+# ``chunk_grasps`` grasps, all radii and all values of the second angle axis: one big
+# :func:`simulate_batch` call per chunk, large enough that numpy's per-call cost is spread over
+# many grasps), run on an executor and, when an output file is given, saved chunk by chunk so
+# that an interrupted run resumes.
 
 SWEEP_KINDS = ("length", "width")
 FORMAT_VERSION = 2  # 2: meta carries data_sha256, a digest of every array
 _PACKAGE_DIR = Path(__file__).resolve().parent
 #: ``data/`` of a source checkout (read and written when grasplib runs from the project).
 DATA_DIR = _PACKAGE_DIR.parent / "data"
+#: Default size of a chunk (grasps): the engine costs about 3x more per grasp in batches of a
+#: few thousand than in batches of tens of thousands (benchmarks/bench_sweep.py --chunks).
+CHUNK_GRASPS = 60_000
 #: Caches shipped inside an installed package (``grasplib/data/`` in the wheel; read only).
 SHIPPED_DATA_DIR = _PACKAGE_DIR / "data"
 _SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "contact.py", "simulate.py")
@@ -356,13 +361,14 @@ class Sweep:
 
 @dataclass(frozen=True)
 class _Chunk:
-    """One unit of work: one ``phi1`` and one ``k_ratio``, all radii and second-axis values."""
+    """One unit of work: one ``k_ratio`` and the consecutive ``phi1`` values from index
+    ``i_phi1``, all radii and second-axis values."""
 
     kind: str
     i_k: int
     i_phi1: int
     k_ratio: float
-    phi1: float
+    phi1: tuple[float, ...]
     r: tuple[float, ...]
     second: tuple[float, ...]
     mu: float
@@ -373,7 +379,7 @@ class _Chunk:
     def spec(self) -> dict:
         """JSON-ready description (hashed into the chunk's file name)."""
         return {"kind": self.kind, "i_k": self.i_k, "i_phi1": self.i_phi1,
-                "k_ratio": self.k_ratio, "phi1": self.phi1, "r": list(self.r),
+                "k_ratio": self.k_ratio, "phi1": list(self.phi1), "r": list(self.r),
                 "second": list(self.second), "n_x": self.n_x}
 
 
@@ -405,51 +411,55 @@ def _n_estimate(finger: Finger, r_abs: float, unit: float, dx: float) -> float:
 def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
     """Simulate every grasp of a chunk in one :func:`simulate_batch` call.
 
-    Returns the per-position and per-configuration arrays of shape ``(n_r, n_second[, n_x])``
-    plus ``seconds`` (compute time) and ``n_grasps``. Runs in worker processes: pure function.
+    Returns the per-position and per-configuration arrays of shape
+    ``(n_r, n_phi1, n_second[, n_x])`` plus ``seconds`` (compute time) and ``n_grasps``. Runs
+    in worker processes: pure function.
     """
     t0 = time.perf_counter()
-    shape = (len(chunk.r), len(chunk.second))
-    cells = []  # (i_r, i_s, finger, r_abs, unit, n)
+    shape = (len(chunk.r), len(chunk.phi1), len(chunk.second))
+    cells = []  # (cell index (i_r, i_p, i_s), finger, r_abs, unit, n)
     for i_r, rn in enumerate(chunk.r):
-        for i_s, s in enumerate(chunk.second):
-            f = _finger(chunk.kind, chunk.phi1, s, chunk.k_ratio, chunk.mu)
-            if f is not None:
-                unit = _unit(chunk.kind, f)
-                r_abs = rn * (1.0 if chunk.kind == "length" else f.x_box)
-                cells.append((i_r, i_s, f, r_abs, unit, _n_positions(f, r_abs, unit, chunk.dx)))
+        for i_p, p1 in enumerate(chunk.phi1):
+            for i_s, s in enumerate(chunk.second):
+                f = _finger(chunk.kind, p1, s, chunk.k_ratio, chunk.mu)
+                if f is not None:
+                    unit = _unit(chunk.kind, f)
+                    r_abs = rn * (1.0 if chunk.kind == "length" else f.x_box)
+                    cells.append(((i_r, i_p, i_s), f, r_abs, unit,
+                                  _n_positions(f, r_abs, unit, chunk.dx)))
     out = _empty_chunk(shape, chunk.n_x)
-    n_total = sum(c[5] for c in cells)
+    n_total = sum(c[4] for c in cells)
     if cells:
         xn = np.round(np.arange(chunk.n_x) * chunk.dx, 10)
         def column(values):
-            return np.concatenate([np.full(c[5], v) for c, v in zip(cells, values, strict=True)])
+            return np.concatenate([np.full(c[4], v) for c, v in zip(cells, values, strict=True)])
 
-        phi2 = column([c[2].phi2 for c in cells])
-        r_abs = column([c[3] for c in cells])
-        length = column([c[2].length for c in cells])
-        unit = column([c[4] for c in cells])
-        x_c = np.concatenate([xn[:c[5]] * c[4] for c in cells])
-        res = simulate_batch(chunk.phi1, phi2, chunk.k_ratio, chunk.mu, r_abs, x_c,
+        phi1 = column([c[1].phi1 for c in cells])
+        phi2 = column([c[1].phi2 for c in cells])
+        r_abs = column([c[2] for c in cells])
+        length = column([c[1].length for c in cells])
+        unit = column([c[3] for c in cells])
+        x_c = np.concatenate([xn[:c[4]] * c[3] for c in cells])
+        res = simulate_batch(phi1, phi2, chunk.k_ratio, chunk.mu, r_abs, x_c,
                              length=length, options=chunk.options)
         force = res.max_force * unit / length
         free = res.max_force_free * unit / length
         start = 0
-        for i_r, i_s, _f, _r, _u, n in cells:
+        for cell, _f, _r, _u, n in cells:
             sl = slice(start, start + n)
             start += n
             ok = res.success[sl]
             x_max, mean = range_measures(xn[:n], ok, force[sl])
-            out["outcome"][i_r, i_s, :n] = res.outcome[sl]
-            out["first_contact"][i_r, i_s, :n] = res.first_contact[sl]
-            out["max_force"][i_r, i_s, :n] = force[sl]
-            out["max_force_free"][i_r, i_s, :n] = free[sl]
-            out["x_c_max"][i_r, i_s] = x_max
-            out["mean_force"][i_r, i_s] = mean
-            out["mean_force_free"][i_r, i_s] = range_measures(xn[:n], ok, free[sl])[1]
-            out["n_success"][i_r, i_s] = ok.sum()
-            out["n_solver_failures"][i_r, i_s] = (res.outcome[sl] == O_SOLVER_FAILURE).sum()
-            out["n_x"][i_r, i_s] = n
+            out["outcome"][(*cell, slice(0, n))] = res.outcome[sl]
+            out["first_contact"][(*cell, slice(0, n))] = res.first_contact[sl]
+            out["max_force"][(*cell, slice(0, n))] = force[sl]
+            out["max_force_free"][(*cell, slice(0, n))] = free[sl]
+            out["x_c_max"][cell] = x_max
+            out["mean_force"][cell] = mean
+            out["mean_force_free"][cell] = range_measures(xn[:n], ok, free[sl])[1]
+            out["n_success"][cell] = ok.sum()
+            out["n_solver_failures"][cell] = (res.outcome[sl] == O_SOLVER_FAILURE).sum()
+            out["n_x"][cell] = n
     out["n_grasps"] = np.array(n_total)
     out["seconds"] = np.array(time.perf_counter() - t0)
     return out
@@ -848,7 +858,8 @@ def _read_chunk(f: Path, chunk: _Chunk) -> dict[str, np.ndarray] | None:
     """A finished chunk from ``<out>.partial/``, or None (with a warning, file removed) if it
     is damaged or does not have the chunk's arrays, shapes, dtypes and value ranges."""
     layout = {k: (v.dtype, v.shape) for k, v in
-              _empty_chunk((len(chunk.r), len(chunk.second)), chunk.n_x).items()}
+              _empty_chunk((len(chunk.r), len(chunk.phi1), len(chunk.second)),
+                           chunk.n_x).items()}
     layout |= {"n_grasps": (np.dtype(int), ()), "seconds": (np.dtype(float), ())}
     try:
         res = _load_npz(f)
@@ -926,8 +937,9 @@ def _assemble(chunks: list[_Chunk], results: dict, shape: tuple[int, int, int, i
     data = _empty_chunk(shape, n_x)
     for c in chunks:
         res = results[c.i_k, c.i_phi1]
+        block = slice(c.i_phi1, c.i_phi1 + len(c.phi1))
         for k, arr in data.items():
-            arr[c.i_k, :, c.i_phi1] = res[k]
+            arr[c.i_k, :, block] = res[k]
     return data
 
 
@@ -950,9 +962,10 @@ def _geometry(kind: str, phi1: np.ndarray, second: np.ndarray) -> dict[str, np.n
 
 def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: Options | None,
            executor: Executor | None, jobs: int | None, progress: bool,
-           out: str | os.PathLike | None) -> Sweep:
+           out: str | os.PathLike | None, chunk_grasps: int = CHUNK_GRASPS) -> Sweep:
     """Shared body of :func:`sweep_length` and :func:`sweep_width`."""
     check_choice("kind", kind, SWEEP_KINDS)
+    chunk_grasps = check_int("chunk_grasps", chunk_grasps, 1, MAX_GRASPS)
     dx = check_positive("dx", dx, hi=1.0)
     mu = check_positive("mu", mu, allow_zero=True, hi=1e3)
     options = check_instance("options", options, Options, allow_none=True) or Options()
@@ -983,9 +996,11 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
     n_x = int(n_offsets(geo["x_box"][ok].max(), r_max, dx)) if ok.any() else 1
     check_count("the size of the per-position arrays (configurations x offsets)",
                 n_cells * n_x, _MAX_POSITIONS, "use a coarser grid or a larger dx")
-    chunks = [_Chunk(kind, i_k, i_p, float(k), float(p1), tuple(axes["r"].tolist()),
-                     tuple(axes[second_name].tolist()), mu, dx, n_x, options)
-              for i_k, k in enumerate(axes["k_ratio"]) for i_p, p1 in enumerate(axes["phi1"])]
+    chunks = [_Chunk(kind, i_k, int(start), float(k), tuple(axes["phi1"][start:stop].tolist()),
+                     tuple(axes["r"].tolist()), tuple(axes[second_name].tolist()), mu, dx, n_x,
+                     options)
+              for i_k, k in enumerate(axes["k_ratio"])
+              for start, stop in _phi1_blocks(geo, axes["r"], dx, chunk_grasps)]
     n_grasps = _count_grasps(geo, axes["r"], dx) * axes["k_ratio"].size
     check_count("the number of grasps", n_grasps, MAX_GRASPS, "use a coarser grid or larger dx")
 
@@ -1037,6 +1052,21 @@ def _executor_name(executor: Executor | None, jobs: int | None) -> str:
     return f"ProcessPoolExecutor({jobs or os.cpu_count()})"
 
 
+def _phi1_blocks(geo: dict[str, np.ndarray], r: np.ndarray, dx: float,
+                 target: int) -> list[tuple[int, int]]:
+    """Runs ``[start, stop)`` of consecutive ``phi1`` indices of about ``target`` grasps each
+    (per stiffness ratio; at least one ``phi1`` per run)."""
+    per_phi1 = [sum(n_offsets(geo["x_box"][i][geo["valid"][i]], rn, dx).sum() for rn in r)
+                for i in range(geo["valid"].shape[0])]
+    blocks, start, acc = [], 0, 0
+    for i, n in enumerate(per_phi1):
+        acc += n
+        if acc >= target or i == len(per_phi1) - 1:
+            blocks.append((start, i + 1))
+            start, acc = i + 1, 0
+    return blocks
+
+
 def _count_grasps(geo: dict[str, np.ndarray], r: np.ndarray, dx: float) -> int:
     """Number of grasps per stiffness ratio (for the progress bar; approximate is fine)."""
     ok = geo["valid"]
@@ -1047,7 +1077,8 @@ def _count_grasps(geo: dict[str, np.ndarray], r: np.ndarray, dx: float) -> int:
 def sweep_length(phi1=_PHI_GRID, phi2=_PHI_GRID, k_ratio=(0.1, 1.0, 10.0), r=(0.1, 0.5, 0.9),
                  mu: float = 2.0, dx: float = 0.01, options: Options | None = None,
                  executor: Executor | None = None, jobs: int | None = None,
-                 progress: bool = True, out: str | os.PathLike | None = None) -> Sweep:
+                 progress: bool = True, out: str | os.PathLike | None = None,
+                 chunk_grasps: int = CHUNK_GRASPS) -> Sweep:
     """The link-length study (Figs 5, 6): grasp range and mean force over ``(phi1, phi2)``.
 
     Every length is in units of the link length ``l``: ``r`` is ``r / l``, the offsets are
@@ -1083,6 +1114,10 @@ def sweep_length(phi1=_PHI_GRID, phi2=_PHI_GRID, k_ratio=(0.1, 1.0, 10.0), r=(0.
         written as they arrive to ``<out without .npz>.partial/`` (each atomically, named by a
         hash of the chunk and of the inputs), so a rerun after Ctrl-C or a crash resumes; the
         directory is removed once ``out`` is written. Without ``out`` nothing is written.
+    chunk_grasps : int
+        About how many grasps one chunk (one task of the executor) holds; each chunk has one
+        ``k_ratio`` and at least one ``phi1``. Smaller chunks spread better over many workers,
+        larger ones run faster per grasp. The results do not depend on it.
 
     Returns
     -------
@@ -1090,14 +1125,14 @@ def sweep_length(phi1=_PHI_GRID, phi2=_PHI_GRID, k_ratio=(0.1, 1.0, 10.0), r=(0.
         Axes ``k_ratio, r, phi1, phi2, x_c``; see :class:`Sweep` for the arrays.
     """
     return _sweep("length", phi1, phi2, k_ratio, r, mu, dx, options, executor, jobs, progress,
-                  out)
+                  out, chunk_grasps)
 
 
 def sweep_width(phi1=_PHI_GRID, aspect=_ASPECT_GRID, k_ratio=(0.1, 1.0, 10.0),
                 r=(0.1, 0.5, 0.9), mu: float = 2.0, dx: float = 0.01,
                 options: Options | None = None, executor: Executor | None = None,
                 jobs: int | None = None, progress: bool = True,
-                out: str | os.PathLike | None = None) -> Sweep:
+                out: str | os.PathLike | None = None, chunk_grasps: int = CHUNK_GRASPS) -> Sweep:
     """The grasper-width study (Figs 7, 8): grasp range and mean force over ``(phi1, aspect)``.
 
     ``aspect = y_box / x_box`` of the rest finger; the link length follows from the width,
@@ -1113,7 +1148,7 @@ def sweep_width(phi1=_PHI_GRID, aspect=_ASPECT_GRID, k_ratio=(0.1, 1.0, 10.0),
     in place of ``phi2``; the result has axes ``k_ratio, r, phi1, aspect, x_c``.
     """
     return _sweep("width", phi1, aspect, k_ratio, r, mu, dx, options, executor, jobs, progress,
-                  out)
+                  out, chunk_grasps)
 
 
 def load_sweep(name: str, *, path: str | os.PathLike | None = None, recompute: bool = True,
@@ -1186,7 +1221,8 @@ def load_sweep(name: str, *, path: str | os.PathLike | None = None, recompute: b
 def _expected_inputs(name: str, func, params: dict) -> dict:
     """The ``inputs`` metadata that ``func(**params)`` would record (JSON round-tripped)."""
     sig = inspect.signature(func)
-    unknown = (set(params) - set(sig.parameters)) | ({"executor", "jobs", "progress", "out"}
+    unknown = (set(params) - set(sig.parameters)) | ({"executor", "jobs", "progress", "out",
+                                                      "chunk_grasps"}
                                                      & set(params))
     if unknown:
         raise TypeError(f"unexpected sweep parameters: {sorted(unknown)}")
@@ -1214,4 +1250,5 @@ _NOT_HASHED = ("grasp_range", "batch_ranges", "GraspRange", "Sweep", "StaleSweep
                "_expected_layout", "_check_layout", "_check_values", "_validate", "_fix_hint",
                "read_sweep", "_Progress", "_watch_parent", "_is_alive", "_worker_init",
                "_read_chunk", "_run_chunks", "_chunk_file", "_executor_name", "_count_grasps",
+               "_phi1_blocks",
                "load_sweep", "_expected_inputs", "sweep_length", "sweep_width")

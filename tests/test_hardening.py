@@ -40,7 +40,7 @@ from grasplib.sweep import (
 
 ROOT = Path(__file__).resolve().parent.parent
 TINY = {"phi1": (60.0,), "phi2": (0.0, 40.0), "k_ratio": (10.0,), "r": (0.5,)}
-TWO_CHUNKS = {**TINY, "phi1": (60.0, 90.0)}  # one chunk per phi1
+TWO_CHUNKS = {**TINY, "phi1": (60.0, 90.0)}  # one chunk per phi1 with chunk_grasps=1
 F = Finger(25, 45)
 
 
@@ -346,7 +346,7 @@ def _interrupted_run(out: Path, monkeypatch) -> Path:
 
     monkeypatch.setattr(sw, "_simulate_chunk", crash_on_second)
     with pytest.raises(KeyboardInterrupt):
-        sweep_length(**TWO_CHUNKS, jobs=1, progress=False, out=out)
+        sweep_length(**TWO_CHUNKS, jobs=1, progress=False, out=out, chunk_grasps=1)
     monkeypatch.setattr(sw, "_simulate_chunk", real)
     (chunk,) = sw._partial_dir(out).glob("chunk_*.npz")
     return chunk
@@ -362,7 +362,7 @@ def test_damaged_partial_chunk_is_discarded_and_recomputed(damage, tmp_path, mon
     else:
         DAMAGE[damage][0](chunk)
     with pytest.warns(SweepCacheWarning, match="discarding the damaged partial result"):
-        s = sweep_length(**TWO_CHUNKS, jobs=1, progress=False, out=out)
+        s = sweep_length(**TWO_CHUNKS, jobs=1, progress=False, out=out, chunk_grasps=1)
     for k in ("outcome", "x_c_max", "mean_force"):
         np.testing.assert_array_equal(s[k], two_chunks[k])
     assert not sw._partial_dir(out).exists() and read_sweep(out) is not None

@@ -194,6 +194,24 @@ def test_batch_equals_single_grasps():
         assert batch.max_force[i] == pytest.approx(g.max_force, rel=1e-9, abs=1e-12)
 
 
+def test_working_set_does_not_change_results(monkeypatch):
+    """A batch longer than the engine's working set is fed through it as grasps finish: the
+    numbers are those of the whole batch at once."""
+    import sys
+
+    engine = sys.modules["grasplib.simulate"]._Engine
+    rng = np.random.default_rng(3)
+    n = 120
+    args = (rng.uniform(0, 90, n), rng.uniform(0, 90, n), rng.choice([0.1, 1.0, 10.0], n), MU,
+            rng.choice([0.1, 0.5, 0.9], n), rng.uniform(0.0, 1.5, n))
+    whole = simulate_batch(*args)
+    monkeypatch.setattr(engine, "width", 16)
+    fed = simulate_batch(*args)
+    np.testing.assert_array_equal(fed.outcome, whole.outcome)
+    np.testing.assert_array_equal(fed.max_force, whole.max_force)
+    np.testing.assert_array_equal(fed.y_end, whole.y_end)
+
+
 def test_enclosure_is_mirror_symmetric():
     # contacts at alpha and the tip at alpha_T: > 180 deg iff alpha_1 < 90 < alpha_T
     c = np.array([0.0])

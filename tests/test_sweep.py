@@ -152,7 +152,7 @@ def test_interrupted_sweep_resumes(tmp_path: Path, length_sweep: sw.Sweep, monke
 
     monkeypatch.setattr(sw, "_simulate_chunk", crash_on_third)
     with pytest.raises(KeyboardInterrupt):
-        sweep_length(**LENGTH, jobs=1, progress=False, out=out)
+        sweep_length(**LENGTH, jobs=1, progress=False, out=out, chunk_grasps=1)
     assert not out.exists()
     assert len(list(partial.glob("chunk_*.npz"))) == 2
     assert not list(partial.glob("*.tmp"))
@@ -165,7 +165,8 @@ def test_interrupted_sweep_resumes(tmp_path: Path, length_sweep: sw.Sweep, monke
         return real(chunk)
 
     monkeypatch.setattr(sw, "_simulate_chunk", counting)
-    resumed = sweep_length(**LENGTH, jobs=1, progress=False, out=out)
+    # one phi1 per chunk here; the fixture ran with the default chunks: same numbers
+    resumed = sweep_length(**LENGTH, jobs=1, progress=False, out=out, chunk_grasps=1)
     assert len(calls) == 2 and not set(calls) & set(done_before)  # only the missing chunks
     assert out.exists() and not partial.exists()
     _assert_same(resumed, length_sweep)
@@ -206,7 +207,7 @@ def test_custom_executor_gives_identical_results(make, width_sweep: sw.Sweep,
 
 
 def test_default_process_pool_and_progress(width_sweep: sw.Sweep, capsys) -> None:
-    s = sweep_width(**WIDTH, jobs=2, progress=True)
+    s = sweep_width(**WIDTH, jobs=2, progress=True, chunk_grasps=1)
     _assert_same(s, width_sweep)
     err = capsys.readouterr().err
     assert "2/2 chunks" in err and "grasps/s" in err and "ETA" in err
