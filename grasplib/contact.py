@@ -21,11 +21,12 @@ are ``-k_i theta_i``, so equilibrium means *contact torque about joint i = k_i t
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import numpy as np
 
 from .codes import Case, Event, labels
-from .geometry import tip_inverse_kinematics
+from .geometry import tip_inverse_kinematics, wrap_angle
 
 __all__ = [
     "CASES",
@@ -38,6 +39,9 @@ __all__ = [
     "wrap_pose",
     "wrap_test",
     "solve_tip_slide",
+    "TipSlideState",
+    "tip_slide_state",
+    "contact_angle",
     "solve_tip_slide_from_rest",
     "tip_slide_valid",
     "at_limit",
@@ -119,12 +123,7 @@ class Eval:
     margin: np.ndarray
 
 
-def _wrap(a):
-    """Angle wrapped to ``(-pi, pi]``."""
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-
-
-def _contact_angle(px, py, cx, cy):
+def contact_angle(px, py, cx, cy):
     """Angle ``alpha`` of a point of the circle about its centre (see module docstring)."""
     return np.arctan2(px - cx, cy - py)
 
@@ -199,7 +198,7 @@ def enclosure_angles(q1, tx, ty, cx, cy):
     other finger the four points span more than 180 degrees iff ``alpha_1 < 90 < alpha_T``.
     Returns ``(alpha_1, alpha_T, ok)`` (radians).
     """
-    a_t = _contact_angle(tx, ty, cx, cy)
+    a_t = contact_angle(tx, ty, cx, cy)
     a_t = q1 + np.mod(a_t - q1, 2.0 * np.pi)
     return q1, a_t, (q1 < HALF_PI) & (a_t > HALF_PI)
 
@@ -301,23 +300,39 @@ def _newton(fun, p, y, extra, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4
     return u, ok
 
 
-def _tip_slide_state(p, y, alpha, sigma, eq5="derived"):
-    """Tip on the circle at angle ``alpha``: angles, lever quantities and the residual."""
+class TipSlideState(NamedTuple):
+    """A sliding tip placed on the circle at contact angle ``alpha`` (see
+    :func:`tip_slide_state`). Angles in radians, lengths in ``l``."""
+
+    px: np.ndarray  #: tip position
+    py: np.ndarray
+    q1: np.ndarray  #: absolute link angles (the tip's inverse kinematics, its elbow branch)
+    q2: np.ndarray
+    theta1: np.ndarray  #: spring deflections
+    theta2: np.ndarray
+    rho: np.ndarray  #: distance of the tip from the base joint
+    a1: np.ndarray  #: lever factors of the contact force about joints 1 and 2 (per f_N)
+    a2: np.ndarray
+    res: np.ndarray  #: joint-1 torque balance with f_N eliminated (k2 units; NaN out of reach)
+
+
+def tip_slide_state(p, y, alpha, sigma, eq5="derived") -> TipSlideState:
+    """The finger with its tip on the circle at angle ``alpha``, sliding in direction
+    ``sigma``: link angles by inverse kinematics, lever factors and the torque residual whose
+    root is a sliding equilibrium (used to follow a sliding tip past a fold)."""
     cy = p.y0 - y
     px = p.xc + p.r * np.sin(alpha)
     py = cy - p.r * np.cos(alpha)
     rho = np.hypot(px, py)
-    with np.errstate(invalid="ignore"):
-        gamma = p.elbow * np.arccos((rho * rho) / (2 * p.l * p.l) - 1.0)
+    q1, q2, reach = tip_inverse_kinematics(px, py, p.l, p.elbow)
+    q1, q2 = np.where(reach, q1, np.nan), np.where(reach, q2, np.nan)
     psi = np.arctan2(py, px)
-    q1 = psi - 0.5 * gamma
-    q2 = q1 + gamma
-    th1, th2 = q1 - p.phi1, gamma - p.phi2
+    th1, th2 = q1 - p.phi1, q2 - q1 - p.phi2
     b2 = -alpha if eq5 == "derived" else alpha
     a2 = np.cos(q2 + b2) - sigma * p.mu * np.sin(q2 + b2)
     a1 = np.cos(psi - alpha) - sigma * p.mu * np.sin(psi - alpha)
     res = (p.k2 * th2 * rho * a1 - p.k1 * th1 * p.l * a2) / (p.k2 * p.l)
-    return px, py, q1, q2, th1, th2, rho, a1, a2, res
+    return TipSlideState(px, py, q1, q2, th1, th2, rho, a1, a2, res)
 
 
 def elbow_branch(q1, xc, cy):
@@ -346,7 +361,7 @@ def _link2_state(p, y, s, branch):
     q1 = _elbow_angle(p, cy, np.hypot(s, p.r), branch)
     j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
     q2 = np.arctan2(cy - j2y, p.xc - j2x) - np.arctan2(p.r, s)
-    gamma = _wrap(q2 - q1)
+    gamma = wrap_angle(q2 - q1)
     th1, th2 = q1 - p.phi1, gamma - p.phi2
     lever = p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma)
     res = (s * p.k1 * th1 - p.k2 * th2 * lever) / p.k2
@@ -363,7 +378,7 @@ def link2_normal_force(p, q1, q2, s):
     0/0 where its lever vanishes (the contact at joint 2; the resultant through the base), so
     the form with the longer lever is used.
     """
-    gamma = _wrap(q2 - q1)
+    gamma = wrap_angle(q2 - q1)
     lever = p.l * (np.cos(gamma) + p.mu * np.sin(gamma)) + s
     th1, th2 = q1 - p.phi1, gamma - p.phi2
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -383,7 +398,7 @@ def link2_at_angle(p, y, q1):
     with np.errstate(invalid="ignore"):
         q2 = np.arctan2(dy, dx) - np.arcsin(p.r / dist)
         s = np.sqrt(dist * dist - p.r * p.r)
-    gamma = _wrap(q2 - q1)
+    gamma = wrap_angle(q2 - q1)
     th1, th2 = q1 - p.phi1, gamma - p.phi2
     fN = -p.k2 * th2 / s
     res = (p.k1 * th1 + fN * (p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma))) / p.k2
@@ -431,7 +446,7 @@ def _eval_tip_stick(p, y, aux, opts):
 
 def _tip_slide_events(p, y, q1, q2, alpha, fN, opts):
     """Events of the sliding tip and their clearance (see :class:`Eval`)."""
-    rel = _wrap(q2 - alpha)
+    rel = wrap_angle(q2 - alpha)
     off, back = np.cos(rel), np.sin(rel)
     two, lim = link1_margin(q1, p.xc, p.y0 - y, p.r, p.l), limit_margin(q1, q2, opts.limit)
     ev = np.zeros(y.shape, dtype=np.int8)
@@ -446,7 +461,7 @@ def _tip_slide_events(p, y, q1, q2, alpha, fN, opts):
 def _eval_tip_slide(p, y, aux, opts):
     """Sliding tip: Newton in ``(theta1, theta2, alpha, f_N)`` from the previous state."""
     sigma = aux["sigma"]
-    z0 = np.stack([aux["q1"] - p.phi1, _wrap(aux["q2"] - aux["q1"]) - p.phi2, aux["u"],
+    z0 = np.stack([aux["q1"] - p.phi1, wrap_angle(aux["q2"] - aux["q1"]) - p.phi2, aux["u"],
                    aux["fn"]], axis=1)
     z, ok = solve_tip_slide(p, y, z0, sigma, opts.eq5)
     th1, th2, alpha, fN = z.T
@@ -511,7 +526,7 @@ def _eval_joint2(p, y, aux, opts):
     q2 = q1 + p.phi2
     th1 = q1 - p.phi1
     j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
-    alpha = _contact_angle(j2x, j2y, p.xc, cy)
+    alpha = contact_angle(j2x, j2y, p.xc, cy)
     with np.errstate(divide="ignore", invalid="ignore"):
         fN = -p.k1 * th1 / (p.l * (np.cos(q1 - alpha) - p.mu * np.sin(q1 - alpha)))
     ok &= np.isfinite(fN)
@@ -644,7 +659,7 @@ def solve_tip_slide(p, y, z0, sigma, eq5="derived", maxit=40, tol=1e-12):
 def tip_slide_valid(p, alpha, q1, q2, fN):
     """A sliding-tip state is a contact: ``f_N > 0``, link 1 not flat, and the line of link 2
     outside the circle with the centre on its inner side (``0 <= q2 - alpha < 90 deg``)."""
-    rel = _wrap(q2 - alpha)
+    rel = wrap_angle(q2 - alpha)
     return np.isfinite(fN) & (fN > 0.0) & (q1 >= 0.0) & (rel >= 0.0) & (rel < HALF_PI)
 
 
@@ -694,7 +709,7 @@ def two_point_state(p, y, second, q2_prev, sigma=1.0):
         if second == "link2":
             q2 = beta - np.arcsin(p.r / dist)
             s = np.sqrt(dist * dist - p.r * p.r)
-            gamma = _wrap(q2 - q1)
+            gamma = wrap_angle(q2 - q1)
             th2 = gamma - p.phi2
             fN2 = -p.k2 * th2 / s
             lever2 = fN2 * (p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma))
@@ -702,12 +717,12 @@ def two_point_state(p, y, second, q2_prev, sigma=1.0):
         else:
             half = np.arccos((p.l * p.l + dist * dist - p.r * p.r) / (2.0 * p.l * dist))
             cand = np.stack([beta - half, beta + half])
-            pick = np.argmin(np.abs(_wrap(cand - q2_prev)), axis=0)
+            pick = np.argmin(np.abs(wrap_angle(cand - q2_prev)), axis=0)
             q2 = np.where(pick == 0, cand[0], cand[1])
             tx, ty = j2x + p.l * np.cos(q2), j2y + p.l * np.sin(q2)
-            alpha = _contact_angle(tx, ty, p.xc, cy)
+            alpha = contact_angle(tx, ty, p.xc, cy)
             psi, rho = np.arctan2(ty, tx), np.hypot(tx, ty)
-            th2 = _wrap(q2 - q1) - p.phi2
+            th2 = wrap_angle(q2 - q1) - p.phi2
             a2 = np.cos(q2 - alpha) - sigma * p.mu * np.sin(q2 - alpha)
             fN2 = -p.k2 * th2 / (p.l * a2)
             lever2 = rho * fN2 * (np.cos(psi - alpha) - sigma * p.mu * np.sin(psi - alpha))
@@ -733,5 +748,5 @@ def torque_residuals(q1, q2, px, py, alpha, fN, fT, on_link2, k1, k2, phi1, phi2
     tau2 = (px - j2x) * fy - (py - j2y) * fx
     tau2 = np.where(on_link2, tau2, 0.0)
     th1 = q1 - phi1
-    th2 = _wrap(q2 - q1) - phi2
+    th2 = wrap_angle(q2 - q1) - phi2
     return tau1 - k1 * th1, tau2 - k2 * th2

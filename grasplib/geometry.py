@@ -40,6 +40,8 @@ __all__ = [
     "tip_inverse_kinematics",
     "series_stiffness",
     "n_offsets",
+    "offsets",
+    "offset_axis",
     "bounding_box",
     "phi2_for_aspect",
     "first_contact",
@@ -78,6 +80,11 @@ def tip_inverse_kinematics(x2, y2, l=1.0, elbow=1.0):
     return q1, q1 + gamma, ok
 
 
+def wrap_angle(a):
+    """Angle ``a`` (radians) wrapped to ``(-pi, pi]``."""
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
 def series_stiffness(k1, k2):
     """Stiffness ``k_T = k1 k2 / (k1 + k2)`` of the two joint springs in series (eq. 6 of the
     paper), the unit in which forces are normalised (``f l / k_T``). Any consistent unit."""
@@ -88,6 +95,18 @@ def n_offsets(x_box, r, dx):
     """Number of object offsets ``x_c = 0, dx, 2 dx, ...`` up to ``x_box + r`` (at least one),
     the grid of every grasp range. All three in the same unit."""
     return np.maximum(np.floor((np.asarray(x_box) + r) / dx + 1e-9).astype(int) + 1, 1)
+
+
+def offsets(x_box, r, dx):
+    """The object offsets ``x_c = 0, dx, 2 dx, ... <= x_box + r`` of a grasp range (a 1-D
+    array; :func:`n_offsets` of them). All three in the same unit."""
+    return offset_axis(int(n_offsets(x_box, r, dx)), dx)
+
+
+def offset_axis(n, dx):
+    """The first ``n`` offsets ``0, dx, 2 dx, ...``, rounded to 10 decimals so that grids
+    built separately (a grasp range, a sweep's axis) compare equal."""
+    return np.round(np.arange(n) * dx, 10)
 
 
 def bounding_box(phi1_deg, phi2_deg, l=1.0):

@@ -24,7 +24,7 @@ import itertools
 import json
 import math
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import matplotlib.pyplot as plt
@@ -866,48 +866,46 @@ def explorer_html(axes: Sequence[tuple[str, Sequence[float], str]],
     )
 
 
-def _grasp_explorer_frame(phi1: float, phi2: float, r: float, k_ratio: float, mu: float,
-                          dpi: int) -> bytes:
-    from .simulate import simulate
-    from .sweep import grasp_range
-
-    finger = Finger(phi1, phi2, k_ratio, mu)
-    gr = grasp_range(finger, r, dx=0.02)
+def _grasp_explorer_frame(case, dpi: int) -> bytes:
+    """Final state of ``case.shown`` above the outcome strip of ``case.grasp_range``."""
+    finger, r, gr, g = case.finger, case.r, case.grasp_range, case.shown
     fig = plt.figure(figsize=(5.2, 4.8), dpi=dpi)
     gs = fig.add_gridspec(2, 1, height_ratios=[4.2, 1.0], hspace=0.4, left=0.03, right=0.97,
                           top=0.88, bottom=0.1)
     ax = fig.add_subplot(gs[0])
     ax_s = fig.add_subplot(gs[1])
-    x_show = gr.x_c_max if np.any(gr.success) else float(gr.x_c[len(gr.x_c) // 2])
-    g = simulate(finger, r, x_show)
     limits = ((-1.05 * (2 + r), 2.0 + 2 * r), (-0.35, 2.1 + 2 * r))
     if len(g.history):
         draw_state(ax, g, -1, limits=limits, title=False)
     else:
         draw_scene(ax, finger)
-        draw_object(ax, x_show, finger.y_box + r, r)
+        draw_object(ax, case.x_show, finger.y_box + r, r)
         ax.set_xlim(*limits[0])
         ax.set_ylim(*limits[1])
-    ax.set_title(rf"$\varphi_1$ = {phi1:g}°, $\varphi_2$ = {phi2:g}°:  "
+    ax.set_title(rf"$\varphi_1$ = {finger.phi1:g}°, $\varphi_2$ = {finger.phi2:g}°:  "
                  rf"$(x_c)_{{max}}$ = {gr.x_c_max:.2f} $l$" "\n"
-                 rf"shown: $x_c$ = {x_show:.2f} $l$, {OUTCOME_LABELS[g.outcome]}", fontsize=10)
+                 rf"shown: $x_c$ = {case.x_show:.2f} $l$, {OUTCOME_LABELS[g.outcome]}",
+                 fontsize=10)
     plot_grasp_range(gr, ax_s, legend=False)
     ax_s.set_xlim(0, 2.0 + 2 * r)
     ax_s.tick_params(labelsize=9)
     return figure_png(fig, dpi)
 
 
-def grasp_explorer_html(phi1_values: Sequence[float], phi2_values: Sequence[float], r: float,
-                        k_ratio: float = 0.1, mu: float = 2.0, dpi: int = BOOK_DPI,
+def grasp_explorer_html(cases: Mapping[tuple[float, float], object], dpi: int = BOOK_DPI,
                         width: int = 520) -> str:
     """Precomputed explorer over ``(phi1, phi2)``: for each design, the final state of the grasp
-    at the largest successful offset and the outcome strip over all offsets (step 0.02 l).
+    at the largest successful offset and the outcome strip over all offsets.
 
-    Costs one :func:`grasplib.grasp_range` and one :func:`grasplib.simulate` per grid point.
+    ``cases`` is :func:`grasplib.studies.grasp_explorer_cases` (a full ``phi1 x phi2`` grid, one
+    object radius); this function only draws.
     """
+    phi1_values = list(dict.fromkeys(k[0] for k in cases))
+    phi2_values = list(dict.fromkeys(k[1] for k in cases))
+    r = next(iter(cases.values())).r
     return explorer_html(
         [("φ1", phi1_values, "deg"), ("φ2", phi2_values, "deg")],
-        lambda a, b: _grasp_explorer_frame(a, b, r, k_ratio, mu, dpi),
+        lambda a, b: _grasp_explorer_frame(cases[float(a), float(b)], dpi),
         width=width,
         alt=f"Final state of the grasp at the largest successful offset, and the outcome at "
             f"every offset, for an object of radius {r:g} l and the rest angles chosen with "

@@ -33,7 +33,7 @@ import numpy as np
 from scipy.optimize import root
 
 from .codes import Outcome
-from .geometry import n_offsets, series_stiffness
+from .geometry import offsets, series_stiffness
 
 __all__ = ["reference_simulate", "reference_grasp_range", "OUTCOMES", "FIRST_CONTACTS"]
 
@@ -733,7 +733,7 @@ def reference_grasp_range(
     """
     p1, p2 = math.radians(phi1), math.radians(phi2)
     x_box = L * math.cos(p1) + L * math.cos(p1 + p2)
-    xs = np.round(np.arange(int(n_offsets(x_box, r, dx))) * dx, 12)
+    xs = offsets(x_box, r, dx)
     runs = [reference_simulate(phi1, phi2, k_ratio, mu, r, float(x), dy=dy) for x in xs]
     success = np.array([run["success"] for run in runs], dtype=bool)
     force = np.array([run["max_force"] for run in runs], dtype=float)

@@ -9,12 +9,15 @@ case, one vectorised call of :func:`grasplib.contact.evaluate` for all grasps in
 whatever their mode; ``_iterate`` then moves each grasp on:
 
 * a solve counts as the continuation of the previous equilibrium only if no link angle and
-  not the contact point on the object moved by more than ``Options.max_turn_deg``; steps grow
+  not the contact point on the object moved by more than ``Options.max_turn_deg`` and, for
+  a step, its joint angles did not bend away from the secant prediction of the last step by
+  more than half their change (near a fold such a step would cross onto the unstable half
+  of the branch); a step without such a solve is shortened fourfold and retried; steps grow
   (doubling, up to ``Options.max_step``) only where state and force change little;
 * every solve reports the event it triggers and its clearance from the nearest event
   (``Eval.margin``); a step that triggers one opens a bracket, narrowed by regula falsi
-  (Illinois) on the clearance, or by bisection where the far end has no equilibrium, down to
-  ``Options.event_tol``;
+  (Illinois) on the clearance, or by bisection where the far end has no equilibrium (a step
+  already shortened to ``4 event_tol`` without one), down to ``Options.event_tol``;
 * ``fire`` takes the state at the event and dispatches it through ``_HANDLERS`` (events that
   end the grasp outright are in ``_ENDS``); a branch without equilibrium however short the
   step is a fold: ``branch_end`` snaps the finger (link 2 turning about its tangency, a
@@ -62,6 +65,7 @@ from .geometry import (
     first_contact,
     forward_kinematics,
     series_stiffness,
+    wrap_angle,
 )
 
 __all__ = [
@@ -308,47 +312,63 @@ class _Engine:
         self.max_turn = np.radians(opts.max_turn_deg)
         n = p.xc.size
         self.n = n
+        self.rows: list = []
+        self._init_travel(n)
+        self._init_brackets(n)
+        self._init_forces(n)
+        self._init_corners(n)
+
+    def _init_travel(self, n):
+        """Per grasp: case, mode, travel, step, state, counters and the outcome."""
         self.case = np.zeros(n, dtype=np.int8)
         self.mode = np.zeros(n, dtype=np.int8)
         self.y = np.zeros(n)
-        self.yb = np.zeros(n)
-        # event location: the event clearance (Eval.margin) at both ends of the bracket
-        # [y, yb], as weighted by the Illinois rule, which end moved last (-1 y, +1 yb), and
-        # whether the next trial is a bisection (the last secant step did not halve it)
-        self.ga = np.full(n, np.nan)
-        self.gb = np.full(n, np.nan)
-        self.side = np.zeros(n, dtype=np.int8)
-        self.bisect = np.zeros(n, dtype=bool)
         self.h = np.full(n, self.h0)
         self.aux = {k: np.zeros(n) for k in _AUX}
-        self.fmax = np.zeros(n)
-        self.fmax_free = np.zeros(n)  # the same, leaving out the stuck tip
-        # the last two accepted (travel, force) of the current smooth stretch, to locate a
-        # force maximum between steps (see _peak)
-        self.win_y = np.full((n, 2), np.nan)
-        self.win_f = np.full((n, 2), np.nan)
-        self.q1 = p.phi1.copy()
-        self.q2 = p.phi1 + p.phi2
+        self.q1 = self.p.phi1.copy()
+        self.q2 = self.p.phi1 + self.p.phi2
         self.alpha = np.full(n, np.nan)  # contact angle on the object (NaN: none yet)
-        self.f_last = np.zeros(n)
-        self.fn_last = np.zeros(n)
-        # travel of the last hand-over between link 2 and the tip, and of the last attempt to
-        # resolve a back-and-forth there by sticking (see _corner)
-        self.y_handover = np.full(n, -np.inf)
-        self.y_cluster = np.full(n, -np.inf)  # travel of the first event of a cluster
-        self.n_cluster = np.zeros(n, dtype=np.int64)  # events in it
-        self.y_corner = np.full(n, -np.inf)
-        self.y_corner_first = np.full(n, -np.inf)
-        self.n_corner = np.zeros(n, dtype=np.int64)
-        # the last stuck tip that met link 2 (a corner starts there): travel, link angles
-        self.y_touch = np.full(n, -np.inf)
-        self.q_touch = np.zeros((2, n))
+        # rate of change of the joint angles over the last accepted step (d q1/dy, d gamma/dy),
+        # the secant predictor of the next step (NaN at the start of a stretch)
+        self.rate = np.full((2, n), np.nan)
         self.outcome = np.zeros(n, dtype=np.int8)
         self.first = np.zeros(n, dtype=np.int8)
         self.steps = np.zeros(n, dtype=np.int64)
         self.events = np.zeros(n, dtype=np.int64)
         self.stalls = np.zeros(n, dtype=np.int64)
-        self.rows: list = []
+
+    def _init_brackets(self, n):
+        """Event location: the bracket ``[y, yb]``, the event clearance (Eval.margin) at both
+        ends as weighted by the Illinois rule, which end moved last (-1 y, +1 yb), and whether
+        the next trial is a bisection (the last secant step did not halve the bracket)."""
+        self.yb = np.zeros(n)
+        self.ga = np.full(n, np.nan)
+        self.gb = np.full(n, np.nan)
+        self.side = np.zeros(n, dtype=np.int8)
+        self.bisect = np.zeros(n, dtype=bool)
+
+    def _init_forces(self, n):
+        """Peak forces (whole grasp, and leaving out the stuck tip), the last force, and the
+        last two accepted (travel, force) of the current smooth stretch (see _peak)."""
+        self.fmax = np.zeros(n)
+        self.fmax_free = np.zeros(n)
+        self.f_last = np.zeros(n)
+        self.fn_last = np.zeros(n)
+        self.win_y = np.full((n, 2), np.nan)
+        self.win_f = np.full((n, 2), np.nan)
+
+    def _init_corners(self, n):
+        """Travel of the last hand-over between link 2 and the tip, of the first event of a
+        cluster and how many it had, of the last attempt to resolve a back-and-forth by
+        sticking (see _corner), and the last stuck tip that met link 2 (travel, link angles)."""
+        self.y_handover = np.full(n, -np.inf)
+        self.y_cluster = np.full(n, -np.inf)
+        self.n_cluster = np.zeros(n, dtype=np.int64)
+        self.y_corner = np.full(n, -np.inf)
+        self.y_corner_first = np.full(n, -np.inf)
+        self.n_corner = np.zeros(n, dtype=np.int64)
+        self.y_touch = np.full(n, -np.inf)
+        self.q_touch = np.zeros((2, n))
 
     # -- bookkeeping -----------------------------------------------------------------------
     def _aux(self, idx):
@@ -361,7 +381,7 @@ class _Engine:
     def _z(self, idx, q1, q2, alpha, fn):
         """Sliding-tip state rows ``(theta1, theta2, alpha, f_N)`` of grasps ``idx``."""
         p = self.p
-        return np.stack([q1 - p.phi1[idx], C._wrap(q2 - q1) - p.phi2[idx], alpha, fn], axis=1)
+        return np.stack([q1 - p.phi1[idx], wrap_angle(q2 - q1) - p.phi2[idx], alpha, fn], axis=1)
 
     def _finish(self, idx, code):
         self.outcome[idx] = code
@@ -422,6 +442,7 @@ class _Engine:
         """A discontinuity or a case change: the force is not one smooth curve across it."""
         self.win_y[idx] = np.nan
         self.win_f[idx] = np.nan
+        self.rate[:, idx] = np.nan
 
     # -- starting a contact ------------------------------------------------------------------
     def start_contact(self, idx, kind, y_at, after_separation=False):
@@ -642,7 +663,7 @@ class _Engine:
         self.case[idx] = C.TS
         self.aux["psx"][idx], self.aux["psy"][idx] = tx, ty
         self.aux["ys"][idx] = self.y[idx]
-        self.aux["alpha_s"][idx] = C._contact_angle(tx, ty, p.xc[idx], p.y0[idx] - self.y[idx])
+        self.aux["alpha_s"][idx] = C.contact_angle(tx, ty, p.xc[idx], p.y0[idx] - self.y[idx])
 
     def _two_point(self, idx, q1, q2, px, py, cy, on_link2, alpha1=None):
         """Two-point contact ends the travel: enveloping or not (``Options.enclosure``).
@@ -747,49 +768,23 @@ class _Engine:
             else:
                 self._finish(sel[rest], O_SOLVER_FAILURE)
 
-    def _snap_tip(self, idx, _q1=None, span=0.5 * np.pi, n=720):
-        """Follow a sliding tip past a fold of its branch.
-
-        With the object fixed, the tip slips along it in its sliding direction until the
-        first of: a new sliding equilibrium (continue there), link 1 touching the object
-        (two-point contact), link 2 tangent at the tip (link-2 contact), the tip sliding off,
-        the deflection limit, or the object out of the finger's reach (contact lost). Nothing
-        of these within ``span`` radians of the object's boundary is a solver failure.
-        """
-        p = self.p.take(idx)
-        y = self.y[idx] + 10 * self.opts.event_tol * p.l
-        sig = self.aux["sigma"][idx]
-        a0 = self.alpha[idx]
-        m = idx.size
-        res0 = C._tip_slide_state(p, y, a0, sig, self.opts.eq5)[-1]
-        a = a0[:, None] + sig[:, None] * np.linspace(0.0, span, n + 1)[None, 1:]
-        pg = p.take(np.repeat(np.arange(m), n))
-        st = C._tip_slide_state(pg, np.repeat(y, n), a.ravel(), np.repeat(sig, n),
-                                self.opts.eq5)
-        _, _, q1, q2, th1, th2, rho, a1, a2, res = (v.reshape(m, n) for v in st)
-        k1, k2, l = p.k1[:, None], p.k2[:, None], p.l[:, None]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            fn = -(k1 * th1 * rho * a1 + k2 * th2 * l * a2) / ((rho * a1) ** 2 + (l * a2) ** 2)
-        rel = C._wrap(q2 - a)
-        cy = (p.y0 - y)[:, None]
-        kinds = np.stack([
-            (np.sign(res) == -np.sign(res0)[:, None]) & (fn > 0.0),   # a new equilibrium
-            C.link1_penetrates(q1, p.xc[:, None], cy, p.r[:, None], l),  # two-point contact
-            np.sin(rel) < 0.0,                                   # link 2 tangent at the tip
-            np.cos(rel) < 0.0,                                   # slid off the tip
-            C.at_limit(q1, q2, l, self.opts.limit),              # the deflection limit
-            np.isnan(res),                                       # the object out of reach
-        ])
-        hit = kinds.any(axis=0)
-        rows = np.arange(m)
-        first = hit.argmax(axis=1)
-        kind = np.where(hit.any(axis=1), kinds[:, rows, first].argmax(axis=0), -1)
-        qf, q2f, af, ff = q1[rows, first], q2[rows, first], a[rows, first], fn[rows, first]
+    def _restart(self, idx, y):
+        """Grasps ``idx`` go on stepping from a snapped state at travel ``y``."""
         self.y[idx] = y
         self.mode[idx] = _MODE_STEP
         self.h[idx] = self.h0
         self._count_event(idx)
         self._new_stretch(idx)
+
+    def _snap_tip(self, idx, _q1=None):
+        """Follow a sliding tip past a fold of its branch (:meth:`_scan_tip_slip`) and go on
+        from where the slip ends."""
+        p = self.p.take(idx)
+        y = self.y[idx] + 10 * self.opts.event_tol * p.l
+        sig = self.aux["sigma"][idx]
+        kind, qf, q2f, af, ff = self._scan_tip_slip(p, y, self.alpha[idx], sig)
+        cy = p.y0 - y
+        self._restart(idx, y)
         self._finish(idx[kind < 0], O_SOLVER_FAILURE)
         self._finish(idx[kind == 3], O_SLID_OFF)
         self._finish(idx[kind == 4], O_LIMIT)
@@ -800,7 +795,7 @@ class _Engine:
         two = kind == 1
         if two.any():
             tx, ty = forward_kinematics(qf[two], q2f[two], p.l[two])[2:]
-            self._two_point(idx[two], qf[two], q2f[two], tx, ty, cy[two, 0],
+            self._two_point(idx[two], qf[two], q2f[two], tx, ty, cy[two],
                             on_link2=np.zeros(two.sum(), dtype=bool))
         to2 = kind == 2
         if to2.any():
@@ -810,47 +805,45 @@ class _Engine:
         if lost.any():
             self._separate(idx[lost], y[lost])
 
-    def _snap_link2(self, idx, q0, span=0.5 * np.pi, n=900):
-        """Follow the unbalanced link-1 torque past a fold of the link-2 branch.
+    def _scan_tip_slip(self, p, y, a0, sig, span=0.5 * np.pi, n=720):
+        """Slip of a sliding tip along the fixed object, from contact angle ``a0`` in its
+        sliding direction ``sig``, sampled at ``n`` angles over ``span`` radians.
 
-        With the object fixed and link 2 kept tangent to it, link 1 turns in the direction of
-        its net torque until the first of: a new equilibrium (continue there), link 1 touching
-        the object (two-point contact), the contact reaching joint 2 or the tip, or the
-        deflection limit. Nothing of these within ``span`` radians is a solver failure.
+        Returns ``(kind, q1, q2, alpha, f_N)`` at the first of: 0 a new sliding equilibrium,
+        1 link 1 touching the object (two-point contact), 2 link 2 tangent at the tip (link-2
+        contact), 3 the tip sliding off, 4 the deflection limit, 5 the object out of the
+        finger's reach (contact lost); kind -1 (a solver failure) where none occurs.
         """
+        m = a0.size
+        res0 = C.tip_slide_state(p, y, a0, sig, self.opts.eq5).res
+        a = a0[:, None] + sig[:, None] * np.linspace(0.0, span, n + 1)[None, 1:]
+        pg = p.take(np.repeat(np.arange(m), n))
+        st = C.tip_slide_state(pg, np.repeat(y, n), a.ravel(), np.repeat(sig, n), self.opts.eq5)
+        q1, q2, th1, th2, rho, a1, a2, res = (v.reshape(m, n) for v in st[2:])
+        k1, k2, l = p.k1[:, None], p.k2[:, None], p.l[:, None]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            fn = -(k1 * th1 * rho * a1 + k2 * th2 * l * a2) / ((rho * a1) ** 2 + (l * a2) ** 2)
+        rel = wrap_angle(q2 - a)
+        cy = (p.y0 - y)[:, None]
+        kind, first = _first_hit([
+            (np.sign(res) == -np.sign(res0)[:, None]) & (fn > 0.0),   # a new equilibrium
+            C.link1_penetrates(q1, p.xc[:, None], cy, p.r[:, None], l),  # two-point contact
+            np.sin(rel) < 0.0,                                   # link 2 tangent at the tip
+            np.cos(rel) < 0.0,                                   # slid off the tip
+            C.at_limit(q1, q2, l, self.opts.limit),              # the deflection limit
+            np.isnan(res),                                       # the object out of reach
+        ])
+        rows = np.arange(m)
+        return kind, q1[rows, first], q2[rows, first], a[rows, first], fn[rows, first]
+
+    def _snap_link2(self, idx, q0):
+        """Follow the unbalanced link-1 torque past a fold of the link-2 branch
+        (:meth:`_scan_link2_turn`) and go on from where the turn ends."""
         p = self.p.take(idx)
         y = self.y[idx] + 10 * self.opts.event_tol * p.l
-        r0, rp, rm = (C.link2_at_angle(p, y, q0 + d)[2] for d in (0.0, 1e-4, -1e-4))
-        # at a fold the residual has an extremum in q1 that just left zero: the net torque has
-        # the sign of its curvature there, whatever the round-off sign of r0
-        fold = (rp - r0) * (rm - r0) > 0.0
-        sgn = np.where(fold, np.sign(rp + rm - 2.0 * r0), np.sign(r0))
-        m = idx.size
-        q = q0[:, None] - sgn[:, None] * np.linspace(0.0, span, n + 1)[None, 1:]
-        pg = p.take(np.repeat(np.arange(m), n))
-        s, q2, res = (a.reshape(m, n) for a in C.link2_at_angle(pg, np.repeat(y, n), q.ravel()))
-        cy = (p.y0 - y)[:, None]
-        gap = C.link1_gap(q, p.xc[:, None], cy, p.r[:, None], p.l[:, None])
-        kinds = np.stack([
-            np.sign(res) == -sgn[:, None],           # a new equilibrium
-            gap <= 0.0,                               # link 1 meets the object
-            np.isnan(s),                              # joint 2 meets it, link 2 still on it
-            s <= 0.0,                                 # the contact reaches joint 2
-            s >= p.l[:, None],                        # the contact reaches the tip
-            C.at_limit(q, q2, p.l[:, None], self.opts.limit),  # the deflection limit
-        ])
-        hit = kinds.any(axis=0)
-        rows = np.arange(m)
-        first = hit.argmax(axis=1)
-        kind = np.where(hit.any(axis=1), kinds[:, rows, first].argmax(axis=0), -1)
-        qf, sf, q2f = q[rows, first], s[rows, first], q2[rows, first]
-        back = np.maximum(first - 1, 0)
-        q2f = np.where(kind == 2, np.where(first > 0, q2[rows, back], self.q2[idx]), q2f)
-        self.y[idx] = y
-        self.mode[idx] = _MODE_STEP
-        self.h[idx] = self.h0
-        self._count_event(idx)
-        self._new_stretch(idx)
+        kind, qf, sf, q2f = self._scan_link2_turn(p, y, q0, self.q2[idx])
+        cy = p.y0 - y
+        self._restart(idx, y)
         self.q1[idx], self.q2[idx] = qf, q2f
         self.alpha[idx] = q2f
         self._finish(idx[kind < 0], O_SOLVER_FAILURE)
@@ -859,16 +852,16 @@ class _Engine:
         if wedge.any():
             # the object sits in the crook: on joint 2 and on link 2; enclosure from there
             j2x, j2y = p.l[wedge] * np.cos(qf[wedge]), p.l[wedge] * np.sin(qf[wedge])
-            self._two_point(idx[wedge], qf[wedge], q2f[wedge], j2x, j2y, cy[wedge, 0],
+            self._two_point(idx[wedge], qf[wedge], q2f[wedge], j2x, j2y, cy[wedge],
                             on_link2=np.zeros(wedge.sum(), dtype=bool),
-                            alpha1=C._contact_angle(j2x, j2y, p.xc[wedge], cy[wedge, 0]))
+                            alpha1=C.contact_angle(j2x, j2y, p.xc[wedge], cy[wedge]))
         eq = kind == 0
         self._enter_link2(idx[eq], qf[eq], sf[eq])
         two = kind == 1
         if two.any():
             j2x, j2y = p.l[two] * np.cos(qf[two]), p.l[two] * np.sin(qf[two])
             self._two_point(idx[two], qf[two], q2f[two], j2x + sf[two] * np.cos(q2f[two]),
-                            j2y + sf[two] * np.sin(q2f[two]), cy[two, 0], on_link2=True)
+                            j2y + sf[two] * np.sin(q2f[two]), cy[two], on_link2=True)
         j2 = kind == 3
         self._enter_joint2(idx[j2], qf[j2])
         tk = kind == 4
@@ -876,6 +869,41 @@ class _Engine:
             fn = C.link2_normal_force(p.take(tk), qf[tk], q2f[tk], sf[tk])
             self._to_tip_slide(idx[tk], self._z(idx[tk], qf[tk], q2f[tk], q2f[tk], fn),
                                np.ones(tk.sum()))
+
+    def _scan_link2_turn(self, p, y, q0, q2_now, span=0.5 * np.pi, n=900):
+        """Turn of link 1 from ``q0`` in the direction of its net torque, link 2 kept tangent
+        to the fixed object, sampled at ``n`` angles over ``span`` radians.
+
+        Returns ``(kind, q1, s, q2)`` at the first of: 0 a new equilibrium, 1 link 1 meeting
+        the object (two-point contact), 2 joint 2 meeting it with link 2 still on it (the
+        wedge; ``q2`` is then the last link-2 angle before, ``q2_now`` if none), 3 the contact
+        reaching joint 2, 4 the contact reaching the tip, 5 the deflection limit; kind -1 (a
+        solver failure) where none occurs.
+        """
+        r0, rp, rm = (C.link2_at_angle(p, y, q0 + d)[2] for d in (0.0, 1e-4, -1e-4))
+        # at a fold the residual has an extremum in q1 that just left zero: the net torque has
+        # the sign of its curvature there, whatever the round-off sign of r0
+        fold = (rp - r0) * (rm - r0) > 0.0
+        sgn = np.where(fold, np.sign(rp + rm - 2.0 * r0), np.sign(r0))
+        m = q0.size
+        q = q0[:, None] - sgn[:, None] * np.linspace(0.0, span, n + 1)[None, 1:]
+        pg = p.take(np.repeat(np.arange(m), n))
+        s, q2, res = (a.reshape(m, n) for a in C.link2_at_angle(pg, np.repeat(y, n), q.ravel()))
+        cy = (p.y0 - y)[:, None]
+        gap = C.link1_gap(q, p.xc[:, None], cy, p.r[:, None], p.l[:, None])
+        kind, first = _first_hit([
+            np.sign(res) == -sgn[:, None],           # a new equilibrium
+            gap <= 0.0,                               # link 1 meets the object
+            np.isnan(s),                              # joint 2 meets it, link 2 still on it
+            s <= 0.0,                                 # the contact reaches joint 2
+            s >= p.l[:, None],                        # the contact reaches the tip
+            C.at_limit(q, q2, p.l[:, None], self.opts.limit),  # the deflection limit
+        ])
+        rows = np.arange(m)
+        qf, sf, q2f = q[rows, first], s[rows, first], q2[rows, first]
+        back = np.maximum(first - 1, 0)
+        q2f = np.where(kind == 2, np.where(first > 0, q2[rows, back], q2_now), q2f)
+        return kind, qf, sf, q2f
 
     # -- the loop --------------------------------------------------------------------------
     def run(self):
@@ -922,24 +950,56 @@ class _Engine:
         return np.where(secant, ys, mid), secant
 
     def _iterate(self, case, idx, tol, hmax):
-        mode = self.mode[idx]
-        y = self.y[idx]
+        """One trial per grasp ``idx`` (all in contact case ``case``): a step, a bracket trial
+        or the event itself; then each grasp moves on (see the module docstring)."""
+        mode, y = self.mode[idx], self.y[idx]
         width = self.yb[idx] - y
         ymid, secant = self._bracket_trial(idx, y, tol)
         ytry = np.where(mode == _MODE_STEP, y + self.h[idx],
                         np.where(mode == _MODE_BRACKET, ymid, self.yb[idx]))
         ev = C.evaluate(case, self.p.take(idx), ytry, self._aux(idx), self.opts)
-        # a solve far from the previous equilibrium is not its continuation: reject it
-        turn = np.maximum(np.abs(C._wrap(ev.q1 - self.q1[idx])),
-                          np.abs(C._wrap(ev.q2 - self.q2[idx])))
-        # ... and so is a jump of the contact point along the object
-        d_alpha = np.abs(C._wrap(ev.alpha - self.alpha[idx]))
-        turn = np.where(np.isnan(d_alpha), turn, np.maximum(turn, d_alpha))
-        ok = ev.ok & (turn <= self.max_turn)
+        ok, turn, rate = self._continues(idx, y, ytry, ev, mode == _MODE_STEP)
         trig = ev.event != C.E_NONE
         good = ok & ~trig
-        step, bracket, firing = mode == _MODE_STEP, mode == _MODE_BRACKET, mode == _MODE_FIRE
+        fold = self._advance(idx, mode, y, ytry, ev, good, turn, rate, hmax)
+        self._narrow(idx, mode, ytry, ev, ok, trig, good, secant, width, tol)
+        fire = (mode == _MODE_FIRE) & ok & trig
+        if fire.any():
+            self.fire(idx[fire], ytry[fire], _take_eval(ev, fire))
+        dead = ((mode == _MODE_FIRE) & ~ok) | fold
+        if dead.any():
+            self.branch_end(idx[dead])
+        self._watchdog(idx)
 
+    def _continues(self, idx, y, ytry, ev, stepping):
+        """Which solves continue the last equilibrium of grasps ``idx``; their largest turn
+        (radians) and joint-angle rates ``(d q1/dy, d gamma/dy)``.
+
+        A solve is not the continuation if a link angle or the contact point on the object
+        moved by more than the guard ``max_turn``; nor, for a step, if it bends away from the
+        secant prediction (the last step's rates) by more than half its own size: near a fold
+        such a step crosses onto the far (unstable) half of the branch.
+        """
+        turn = np.maximum(np.abs(wrap_angle(ev.q1 - self.q1[idx])),
+                          np.abs(wrap_angle(ev.q2 - self.q2[idx])))
+        d_alpha = np.abs(wrap_angle(ev.alpha - self.alpha[idx]))
+        turn = np.where(np.isnan(d_alpha), turn, np.maximum(turn, d_alpha))
+        dy = ytry - y
+        d1 = wrap_angle(ev.q1 - self.q1[idx])
+        d2 = wrap_angle(ev.q2 - ev.q1 - self.q2[idx] + self.q1[idx])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            dev = np.maximum(np.abs(d1 - self.rate[0, idx] * dy),
+                             np.abs(d2 - self.rate[1, idx] * dy))
+            bent = dev > np.maximum(0.5 * np.maximum(np.abs(d1), np.abs(d2)),
+                                    0.1 * self.max_turn)
+            rate = np.stack([d1 / dy, d2 / dy])
+        ok = ev.ok & (turn <= self.max_turn) & ~(bent & stepping)
+        return ok, turn, rate
+
+    def _advance(self, idx, mode, y, ytry, ev, good, turn, rate, hmax):
+        """Accept the good solves and adapt the steps; returns where the branch ends in a
+        run of steps with no progress (a fold approached without end)."""
+        step = mode == _MODE_STEP
         # near a fold the solvable steps shrink without end: many accepted steps in a row with
         # negligible progress mean the branch ends here
         small = good & (ytry - y < 1e-6 * self.p.l[idx])
@@ -948,17 +1008,28 @@ class _Engine:
         fold = small & (self.stalls[idx] >= self.max_stalls)
         f_old = self.f_last[idx]
         self._accept(idx, ytry, ev, good)
+        self.rate[:, idx[good]] = rate[:, good]
         # longer steps only where the state and the force change little
         calm = np.abs(ev.fR - f_old) <= 0.05 * np.maximum(np.abs(ev.fR), f_old) + 1e-12
         grow = step & good & (turn < 0.5 * self.max_turn) & calm
         self.h[idx[grow]] = np.minimum(2.0 * self.h[idx[grow]], hmax[grow])
         # a bracket closed on a point that is fine when reached from nearby: the long step
         # had jumped to another solution branch, so shorten the steps
-        self.mode[idx[firing & good]] = _MODE_STEP
-        self.h[idx[firing & good]] *= 0.125
+        again = (mode == _MODE_FIRE) & good
+        self.mode[idx[again]] = _MODE_STEP
+        self.h[idx[again]] *= 0.125
+        return fold
 
-        # an event, or no equilibrium found (a fold, or a step too long for Newton): locate it
-        start = step & (trig | ~ok)
+    def _narrow(self, idx, mode, ytry, ev, ok, trig, good, secant, width, tol):
+        """Open, narrow and close the brackets of grasps ``idx`` (see :meth:`_bracket_trial`).
+
+        A step without a continuing solve is shortened fourfold (too long for Newton, or the
+        branch ends: a fold); once it is down to ``4 tol`` its end is bracketed like an event.
+        """
+        step, bracket = mode == _MODE_STEP, mode == _MODE_BRACKET
+        shorten = step & ~ok & (self.h[idx] > 4.0 * tol)
+        self.h[idx[shorten]] *= 0.25
+        start = step & (trig | ~ok) & ~shorten
         self.mode[idx[start]] = _MODE_BRACKET
         hi = start | (bracket & ~good)
         self.yb[idx[hi]] = ytry[hi]
@@ -979,19 +1050,14 @@ class _Engine:
         closed = (start | bracket) & (self.yb[idx] - self.y[idx] <= tol)
         self.mode[idx[closed]] = _MODE_FIRE
 
-        fire = firing & ok & trig
-        if fire.any():
-            self.fire(idx[fire], ytry[fire], _take_eval(ev, fire))
-        dead = (firing & ~ok) | fold
-        if dead.any():
-            self.branch_end(idx[dead])
+    def _watchdog(self, idx):
+        """Corners handed back and forth, chattering and grasps that make no progress."""
         # link 2 and the tip handing the contact back and forth without travel: the corner
         cyc = idx[(self.n_cluster[idx] >= 6) & (self.outcome[idx] == O_RUNNING)
                   & np.isin(self.case[idx], (C.L2, C.TK))]
         if cyc.size:
             self.n_cluster[cyc] = 0
             self._corner(cyc, self.y[cyc], self.q1[cyc], self.q2[cyc])
-        # chattering between states, or a grasp that cannot make progress
         stuck = idx[(self.events[idx] > self.max_events)
                     | (self.steps[idx] > self.max_iter // 4)]
         self._finish(stuck[self.outcome[stuck] == O_RUNNING], O_SOLVER_FAILURE)
@@ -1007,10 +1073,22 @@ class _Engine:
             max_force_free=self.fmax_free * p.l / kt,
             y_end=self.y / p.l,
             theta1=np.degrees(self.q1 - p.phi1),
-            theta2=np.degrees(C._wrap(self.q2 - self.q1) - p.phi2),
+            theta2=np.degrees(wrap_angle(self.q2 - self.q1) - p.phi2),
             n_steps=self.steps.copy(),
             history=hist,
         )
+
+
+def _first_hit(conditions):
+    """For stacked conditions ``conditions[k][i, j]`` over samples ``j`` of rows ``i``: the
+    first sample where any holds and which (the first listed wins). Returns ``(kind, first)``,
+    ``kind`` -1 where none holds in a row."""
+    kinds = np.stack(conditions)
+    hit = kinds.any(axis=0)
+    rows = np.arange(kinds.shape[1])
+    first = hit.argmax(axis=1)
+    kind = np.where(hit.any(axis=1), kinds[:, rows, first].argmax(axis=0), -1)
+    return kind, first
 
 
 def _seg_dist(px, py, ax, ay, bx, by):
@@ -1061,7 +1139,7 @@ def _histories(rows: list[_Row], n, p) -> list:
         out.append(History(
             y=y[order] / p.l[g],
             theta1=np.degrees(q1[order] - p.phi1[g]),
-            theta2=np.degrees(C._wrap(q2[order] - q1[order]) - p.phi2[g]),
+            theta2=np.degrees(wrap_angle(q2[order] - q1[order]) - p.phi2[g]),
             case=case_names[case[order].astype(int)],
             contact=np.stack([px[order], py[order]], axis=1) / p.l[g],
             alpha=np.degrees(alpha[order]),
@@ -1225,5 +1303,5 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
     sl = slice(0, max(end, 1))
     return ContinuedTravel(
         y=y[sl], theta1=np.degrees(q1[sl]) - f.phi1,
-        theta2=np.degrees(C._wrap(q2[sl] - q1[sl])) - f.phi2,
+        theta2=np.degrees(wrap_angle(q2[sl] - q1[sl])) - f.phi2,
         f_N1=fn1[sl] / kt, f_N2=fn2[sl] / kt, enclosed=enclosed[sl], ended_by=ended_by)

@@ -34,21 +34,18 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry import Finger, series_stiffness
-from .simulate import Options, simulate_batch
+from .geometry import Finger, offsets, series_stiffness
+from .simulate import Grasp, Options, simulate, simulate_batch
 from .sweep import (
     DATA_DIR,
     SHIPPED_DATA_DIR,
     GraspRange,
     Sweep,
-    _differences,
-    _expected_inputs,
     batch_ranges,
     cache_paths,
     load_sweep,
     read_sweep,
-    sweep_length,
-    sweep_width,
+    stale_inputs,
 )
 from .tables import CONFIGURATIONS, PUBLISHED, PUBLISHED_GEOMETRY, RADII, Row
 
@@ -83,6 +80,8 @@ __all__ = [
     "EXPERIMENT_TEMPLATE",
     "Experiment",
     "load_experiment",
+    "ExplorerCase",
+    "grasp_explorer_cases",
 ]
 
 #: Verdicts, in the order the scorecard counts them.
@@ -135,8 +134,7 @@ def study_sweep(name: str, *, fast: bool | None = None) -> Sweep:
     paths = cache_paths(name)
     path = next((q for q in paths if q.is_file()), paths[0])
     sweep = read_sweep(path)
-    func = sweep_length if name == "length" else sweep_width
-    diff = _differences(sweep.meta.get("inputs", {}), _expected_inputs(name, func, {}))
+    diff = stale_inputs(name, sweep)
     if diff:
         print(f"note: {path.name} is out of date ({', '.join(diff)}); shown as cached",
               file=sys.stderr)
@@ -741,7 +739,7 @@ def reaction_claim(*, r: float = 0.5, dx: float = 0.01
     data = {}
     for n in "ABCDEF":
         f = Finger(*CONFIGURATIONS[n])
-        xs = np.round(np.arange(0, f.x_box + r + 1e-9, dx), 10)
+        xs = offsets(f.x_box, r, dx)
         res = simulate_batch(f.phi1, f.phi2, f.k_ratio, f.mu, r, xs)
         lim = res.outcome_names() == "deflection_limit"
         data[n] = {"y_box": f.y_box, "grasped": float(np.mean(res.success)),
@@ -1233,3 +1231,38 @@ def load_experiment(path: str | os.PathLike | None = None) -> Experiment:
                       col["x_c_max_m"] / length, force_norm, col["mean_force_N"],
                       [r["notes"] or "" for r in rows])
 
+
+# --------------------------------------------------------------------------- explorers
+
+
+@dataclass(frozen=True)
+class ExplorerCase:
+    """One design of the grasp explorer: its grasp range and the grasp shown.
+
+    ``shown`` is the grasp at ``x_show``: the largest successful offset, or the middle offset
+    where none succeeds.
+    """
+
+    finger: Finger
+    r: float
+    grasp_range: GraspRange
+    x_show: float
+    shown: Grasp
+
+
+def grasp_explorer_cases(phi1_values: Sequence[float], phi2_values: Sequence[float], r: float,
+                         k_ratio: float = 0.1, mu: float = 2.0, *, dx: float = 0.02
+                         ) -> dict[tuple[float, float], ExplorerCase]:
+    """The designs of :func:`grasplib.plots.grasp_explorer_html`, keyed ``(phi1, phi2)``.
+
+    Every grasp range (offsets in steps of ``dx`` l) is solved in one batch, then one grasp per
+    design is simulated with its history (for the drawing).
+    """
+    keys = [(float(a), float(b)) for a in phi1_values for b in phi2_values]
+    fingers = [Finger(a, b, k_ratio, mu) for a, b in keys]
+    ranges = batch_ranges(fingers, [r] * len(fingers), dx=dx)
+    out = {}
+    for key, f, gr in zip(keys, fingers, ranges, strict=True):
+        x_show = gr.x_c_max if np.any(gr.success) else float(gr.x_c[len(gr.x_c) // 2])
+        out[key] = ExplorerCase(f, float(r), gr, float(x_show), simulate(f, r, x_show))
+    return out

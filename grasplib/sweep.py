@@ -33,7 +33,7 @@ from ._checks import (
     check_int,
     check_positive,
 )
-from .geometry import CONTACT_KINDS, Finger, n_offsets
+from .geometry import CONTACT_KINDS, Finger, n_offsets, offset_axis
 from .simulate import O_SOLVER_FAILURE, OUTCOMES, SUCCESS_OUTCOMES, Options, simulate_batch
 
 __all__ = [
@@ -49,6 +49,7 @@ __all__ = [
     "user_cache_dir",
     "sweep_length",
     "sweep_width",
+    "stale_inputs",
     "load_sweep",
     "save_sweep",
     "read_sweep",
@@ -199,7 +200,7 @@ def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float
     for f, r in zip(fingers, radii, strict=True):
         unit = f.length if normalise == "l" else f.x_box
         n = _n_positions(f, r, unit, dx)
-        xn = np.round(np.arange(n) * dx, 10)
+        xn = offset_axis(n, dx)
         offsets.append(xn)
         units.append(unit)
         for key, val in (("p1", f.phi1), ("p2", f.phi2), ("k", f.k_ratio), ("mu", f.mu),
@@ -430,7 +431,7 @@ def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
     out = _empty_chunk(shape, chunk.n_x)
     n_total = sum(c[4] for c in cells)
     if cells:
-        xn = np.round(np.arange(chunk.n_x) * chunk.dx, 10)
+        xn = offset_axis(chunk.n_x, chunk.dx)
         def column(values):
             return np.concatenate([np.full(c[4], v) for c, v in zip(cells, values, strict=True)])
 
@@ -864,7 +865,7 @@ def _read_chunk(f: Path, chunk: _Chunk) -> dict[str, np.ndarray] | None:
     try:
         res = _load_npz(f)
         _check_layout(res, layout, "chunk")
-        _check_values(res, np.round(np.arange(chunk.n_x) * chunk.dx, 10), "chunk")
+        _check_values(res, offset_axis(chunk.n_x, chunk.dx), "chunk")
     except _Bad as exc:
         warnings.warn(f"grasplib: discarding the damaged partial result {f} ({exc}); "
                       "recomputing that chunk", SweepCacheWarning, stacklevel=4)
@@ -1015,7 +1016,7 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
     wall = time.perf_counter() - t0
     shape = (axes["k_ratio"].size, axes["r"].size, axes["phi1"].size, axes[second_name].size)
     data = _assemble(chunks, results, shape, n_x) | geo
-    axes["x_c"] = np.round(np.arange(n_x) * dx, 10)
+    axes["x_c"] = offset_axis(n_x, dx)
     config_dims = ["k_ratio", "r", "phi1", second_name]
     dims = {k: config_dims for k in _PER_CONFIG} | {k: [*config_dims, "x_c"] for k in _PER_X}
     dims |= {k: ["phi1", second_name] for k in _GEOMETRY}
@@ -1218,6 +1219,15 @@ def load_sweep(name: str, *, path: str | os.PathLike | None = None, recompute: b
     return func(**params, executor=executor, jobs=jobs, progress=progress, out=target)
 
 
+def stale_inputs(name: str, sweep: Sweep, **params) -> list[str]:
+    """Which recorded inputs of ``sweep`` differ from those :func:`load_sweep` ``(name,
+    **params)`` expects (grid, ``mu``, ``dx``, options, grasplib version, source hash), as
+    dotted names; empty if the sweep is current."""
+    check_choice("name", name, SWEEP_KINDS)
+    func = sweep_length if name == "length" else sweep_width
+    return _differences(sweep.meta.get("inputs", {}), _expected_inputs(name, func, params))
+
+
 def _expected_inputs(name: str, func, params: dict) -> dict:
     """The ``inputs`` metadata that ``func(**params)`` would record (JSON round-tripped)."""
     sig = inspect.signature(func)
@@ -1251,4 +1261,4 @@ _NOT_HASHED = ("grasp_range", "batch_ranges", "GraspRange", "Sweep", "StaleSweep
                "read_sweep", "_Progress", "_watch_parent", "_is_alive", "_worker_init",
                "_read_chunk", "_run_chunks", "_chunk_file", "_executor_name", "_count_grasps",
                "_phi1_blocks",
-               "load_sweep", "_expected_inputs", "sweep_length", "sweep_width")
+               "load_sweep", "stale_inputs", "_expected_inputs", "sweep_length", "sweep_width")

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from grasplib import Finger, grasp_range, plots, simulate
+from grasplib import Finger, grasp_range, plots, simulate, studies
 from grasplib.contact import wrap_test
 
 matplotlib.use("Agg")  # headless; pyplot resolves its backend lazily
@@ -188,7 +188,7 @@ def test_kinematics_explorer_html():
 
 
 def test_grasp_explorer_html_small():
-    html = plots.grasp_explorer_html([25], [45], r=0.5, dpi=30)
+    html = plots.grasp_explorer_html(studies.grasp_explorer_cases([25], [45], r=0.5), dpi=30)
     assert html.count("data:image/png;base64,") == 2
     assert URL.findall(html) == []
 
