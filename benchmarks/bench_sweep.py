@@ -18,8 +18,11 @@ It then times both on two sets of grasp ranges, each solved by the engine as one
 ranges, phi1 and phi2 uniform in [0, 90] deg, k1/k2 in {0.1, 1, 10}, r/l in {0.1, 0.5, 0.9}),
 and prints the CPU-time ratio reference / engine for each.
 
-Usage: ``python benchmarks/bench_sweep.py [--quick] [--n N] [--sets-only]`` (``--quick``: one
-configuration and a 5-range sample).
+With ``--full-sweeps`` it instead runs both full sweeps on ``--jobs`` processes (default 2),
+prints their wall times and checks their arrays against the caches in ``data/``.
+
+Usage: ``python benchmarks/bench_sweep.py [--quick] [--n N] [--sets-only] [--full-sweeps]``
+(``--quick``: one configuration and a 5-range sample).
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ import numpy as np
 
 from grasplib.geometry import Finger
 from grasplib.reference import reference_grasp_range
-from grasplib.sweep import DATA_DIR, batch_ranges, read_sweep, sweep_length
+from grasplib.sweep import DATA_DIR, batch_ranges, read_sweep, sweep_length, sweep_width
 
 MU = 2.0
 #: The subset: a (phi1, phi2) grid holding C = (5, 0), F = (45, 0), D = (45, 45) and A = (25, 45).
@@ -137,13 +140,44 @@ def measured_full_sweeps() -> list[str]:
     return lines
 
 
+def full_sweeps(jobs: int) -> int:
+    """Run both full sweeps (Figs 5-8) on ``jobs`` worker processes, print their wall times
+    and whether their arrays equal the caches in ``data/``; returns 1 if any differs."""
+    bad = 0
+    total = 0.0
+    for name, func in (("length", sweep_length), ("width", sweep_width)):
+        t0 = time.perf_counter()
+        s = func(jobs=jobs, progress=False)
+        wall = time.perf_counter() - t0
+        total += wall
+        path = DATA_DIR / f"sweep_{name}.npz"
+        same = "no cache to compare"
+        if path.exists():
+            cached = read_sweep(path)
+            diff = [k for k in ("outcome", "x_c_max", "mean_force", "max_force")
+                    if not np.array_equal(s[k], cached[k], equal_nan=True)]
+            same = "identical to the cache" if not diff else f"DIFFERS from the cache in {diff}"
+            bad |= bool(diff)
+        print(f"full {name} sweep: {s.meta['timing']['n_grasps']:,} grasps, {wall:.1f} s wall "
+              f"on {jobs} processes ({s.meta['timing']['n_chunks']} chunks); {same}")
+    print(f"both full sweeps: {total:.1f} s wall (target < 40 s on 2 cores); load average "
+          f"{os.getloadavg()[0]:.2f}")
+    return int(bad)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one configuration (smoke run)")
     parser.add_argument("--n", type=int, default=100, help="size of the random sample")
     parser.add_argument("--sets-only", action="store_true",
                         help="only the two sets of grasp ranges (skip the sweep subset)")
+    parser.add_argument("--full-sweeps", action="store_true",
+                        help="only time the two full sweeps (Figs 5-8) and check them "
+                             "against the caches")
+    parser.add_argument("--jobs", type=int, default=2, help="worker processes for --full-sweeps")
     args = parser.parse_args(argv)
+    if args.full_sweeps:
+        return full_sweeps(args.jobs)
     if args.sets_only or not args.quick:
         ratio_on("issue set", ISSUE_SET if not args.quick else ISSUE_SET[:1])
         ratio_on("random sample", random_set(5 if args.quick else args.n))

@@ -276,7 +276,8 @@ def _newton(fun, p, y, extra, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4
         back = ~np.isfinite(df)  # the forward point left the case's domain
         if back.any():
             df[back] = f[back] - fun(ul[back] - eps, p.take(back), y[back], extra[back])
-        step = np.clip(-f * eps / df, -du_max, du_max)
+        with np.errstate(divide="ignore", invalid="ignore"):  # a flat slope: the full step
+            step = np.clip(-f * eps / df, -du_max, du_max)
         # at round-off level a steep residual cannot get below tol, but the step vanishes
         flat = (np.abs(step) <= 1e-12 * np.maximum(1.0, np.abs(ul))) & (np.abs(f) < 1e-10)
         ok[live[flat]] = True

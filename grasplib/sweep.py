@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import itertools
 import json
 import math
 import os
@@ -243,9 +244,10 @@ FORMAT_VERSION = 2  # 2: meta carries data_sha256, a digest of every array
 _PACKAGE_DIR = Path(__file__).resolve().parent
 #: ``data/`` of a source checkout (read and written when grasplib runs from the project).
 DATA_DIR = _PACKAGE_DIR.parent / "data"
-#: Default size of a chunk (grasps): the engine costs about 3x more per grasp in batches of a
-#: few thousand than in batches of tens of thousands (benchmarks/bench_sweep.py --chunks).
-CHUNK_GRASPS = 60_000
+#: Default upper size of a chunk (grasps). The engine costs about 3x more per grasp in batches
+#: of a few thousand than in batches of tens of thousands (numpy's fixed cost per call is spread
+#: over fewer grasps); with this size each default sweep is 6 equal tasks (3 per core on 2).
+CHUNK_GRASPS = 65_000
 #: Caches shipped inside an installed package (``grasplib/data/`` in the wheel; read only).
 SHIPPED_DATA_DIR = _PACKAGE_DIR / "data"
 _SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "contact.py", "simulate.py")
@@ -1055,17 +1057,19 @@ def _executor_name(executor: Executor | None, jobs: int | None) -> str:
 
 def _phi1_blocks(geo: dict[str, np.ndarray], r: np.ndarray, dx: float,
                  target: int) -> list[tuple[int, int]]:
-    """Runs ``[start, stop)`` of consecutive ``phi1`` indices of about ``target`` grasps each
-    (per stiffness ratio; at least one ``phi1`` per run)."""
-    per_phi1 = [sum(n_offsets(geo["x_box"][i][geo["valid"][i]], rn, dx).sum() for rn in r)
-                for i in range(geo["valid"].shape[0])]
-    blocks, start, acc = [], 0, 0
-    for i, n in enumerate(per_phi1):
-        acc += n
-        if acc >= target or i == len(per_phi1) - 1:
-            blocks.append((start, i + 1))
-            start, acc = i + 1, 0
-    return blocks
+    """Runs ``[start, stop)`` of consecutive ``phi1`` indices (per stiffness ratio): as few as
+    hold at most about ``target`` grasps each, cut where they are about equal in size."""
+    per_phi1 = np.array([sum(n_offsets(geo["x_box"][i][geo["valid"][i]], rn, dx).sum()
+                             for rn in r) for i in range(geo["valid"].shape[0])], dtype=float)
+    total = per_phi1.sum()
+    m = min(per_phi1.size, max(1, math.ceil(total / target)))
+    if m == per_phi1.size:
+        return [(i, i + 1) for i in range(m)]
+    # cut after the phi1 whose cumulative count first reaches j / m of the total
+    cum = np.cumsum(per_phi1)
+    cuts = sorted({int(np.searchsorted(cum, j * total / m)) + 1 for j in range(1, m)})
+    edges = [0, *[c for c in cuts if 0 < c < per_phi1.size], per_phi1.size]
+    return list(itertools.pairwise(edges))
 
 
 def _count_grasps(geo: dict[str, np.ndarray], r: np.ndarray, dx: float) -> int:

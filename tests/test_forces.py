@@ -226,6 +226,26 @@ def test_agreement_with_the_reference_implementation():
 # -- 5: the magnitude of the stiffnesses is normalised out --------------------------------------
 
 
+#: grasps (phi1, phi2, k_ratio, r, x_c) whose default steps once crossed a fold: onto the
+#: unstable half of a link-2 branch (a peak 17 % high), or onto a friction-locked branch (a
+#: lock that the finer settings do not find)
+FOLD_CROSSINGS = [(45.0, 0.0, 1.0, 0.1, 1.34), (45.0, 5.0, 10.0, 0.1, 0.89),
+                  (75.0, 0.0, 10.0, 0.1, 0.37), (30.0, 10.0, 10.0, 0.5, 1.05)]
+
+
+def test_default_steps_do_not_cross_folds():
+    """A step that bends away from the secant prediction is no continuation: with the default
+    settings these grasps end as with settings four times finer, with the same peak force."""
+    s = {k: np.array(v) for k, v in zip(("p1", "p2", "k", "r", "x"), zip(*FOLD_CROSSINGS,
+                                                                     strict=True), strict=True)}
+    a, b = _run(s), _run(s, options=REFINED)
+    names_a, names_b = a.outcome_names(), b.outcome_names()
+    bad = [_label(s, i) for i in range(len(FOLD_CROSSINGS)) if names_a[i] != names_b[i]
+           or not _close(a.max_force[i], b.max_force[i], 1e-3, 1e-9)]
+    assert not bad, f"default and refined differ on {bad}"
+    assert "friction_lock" not in set(names_a)
+
+
 def test_stiffness_magnitude_changes_nothing():
     s = _sample(3, 150, 50)
     base = _run(s)

@@ -241,3 +241,19 @@ def test_benchmark_quick_smoke() -> None:
                           capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert "speed ratio" in proc.stdout, proc.stdout + proc.stderr
     assert "configurations agree" in proc.stdout
+
+
+@pytest.mark.parametrize("target", [1, 20_000, 65_000, 10**9])
+def test_chunks_cover_phi1_in_order(target: int) -> None:
+    """Chunks are consecutive runs of phi1 covering the axis once: one phi1 each for a tiny
+    target, one run for a huge one, about equal runs in between."""
+    phi1 = np.arange(0.0, 91.0, 5.0)
+    geo = sw._geometry("length", phi1, phi1)
+    blocks = sw._phi1_blocks(geo, np.array([0.1, 0.5, 0.9]), 0.01, target)
+    assert blocks[0][0] == 0 and blocks[-1][1] == phi1.size
+    assert all(a < b for a, b in blocks)
+    assert all(b == c for (_, b), (c, _) in zip(blocks, blocks[1:], strict=False))
+    if target == 1:
+        assert len(blocks) == phi1.size
+    if target == 10**9:
+        assert blocks == [(0, phi1.size)]
