@@ -91,6 +91,41 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_design(args: argparse.Namespace) -> int:
+    from .design import DEFAULT_MIN_TRAVEL, Task, optimise
+
+    if args.points is not None and not 1 <= args.points <= 100_000:
+        raise UsageError(f"--points must be an integer in [1, 100000], got {args.points}")
+    task = Task(radius=_pair("--radius", args.radius), offset=_pair("--offset", args.offset),
+                mu=args.mu)
+
+    def progress(line: str) -> None:
+        if not args.no_progress:
+            print(f"\r{line:<70}", end="", file=sys.stderr, flush=True)
+
+    travel = DEFAULT_MIN_TRAVEL if args.min_travel is None else args.min_travel
+    res = optimise(task, k_ratio=(args.k_min, args.k_max), max_width=args.max_width,
+                   max_height=args.max_height, min_travel=travel,
+                   points=args.points or 256, seed=args.seed, progress=progress)
+    if not args.no_progress:
+        print(f"\r{'done in ' + format(res.seconds, '.1f') + ' s':<70}", file=sys.stderr)
+    if args.json:
+        json.dump(res.as_dict(), sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        print(res.summary())
+    return 0 if res.ok else 1
+
+
+def _pair(flag: str, values: list[float]) -> float | tuple[float, float]:
+    """One value, or a ``(low, high)`` range, from a flag given one or two numbers."""
+    if len(values) == 1:
+        return values[0]
+    if len(values) != 2:
+        raise UsageError(f"{flag} takes one value or a range LOW HIGH, got {len(values)} values")
+    return (values[0], values[1])
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (subcommands ``tables``, ``grasp`` and those added by studies)."""
     parser = argparse.ArgumentParser(
@@ -130,6 +165,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output .npz (default data/sweep_<kind>.npz)")
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("design", help="optimise a gripper for a task (rest angles, k1/k2)",
+                       description="Search phi1, phi2 and k1/k2 for the design that grasps the "
+                       "largest share of a task (object radii and offsets in link lengths), and "
+                       "compare it with the paper's design A and the best 5-degree grid cell.")
+    p.add_argument("--radius", type=float, nargs="+", required=True, metavar="R",
+                   help="object radius r/l: one value or a range LOW HIGH")
+    p.add_argument("--offset", type=float, nargs="+", required=True, metavar="X",
+                   help="object offset x_c/l: one value or a range LOW HIGH")
+    p.add_argument("--mu", type=float, default=2.0, help="friction coefficient (default 2)")
+    p.add_argument("--max-width", type=float, default=None,
+                   help="largest rest width of a finger from the centreline, in l")
+    p.add_argument("--max-height", type=float, default=None,
+                   help="largest rest height above the robot's face, in l")
+    p.add_argument("--min-travel", type=float, default=None,
+                   help="smallest reaction travel before the deflection limit, in l "
+                   "(default 0.25; 0: off)")
+    p.add_argument("--k-min", type=float, default=0.01, help="lowest k1/k2 (default 0.01)")
+    p.add_argument("--k-max", type=float, default=100.0, help="highest k1/k2 (default 100)")
+    p.add_argument("--points", type=int, default=None,
+                   help="size of the Sobol point set representing the task (default 256)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the point set (default 0)")
+    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    p.set_defaults(func=_cmd_design)
     return parser
 
 
