@@ -24,6 +24,7 @@ parts:
       - file: book/09_experiment
       - file: book/10_intuitive_configurations
       - file: book/11_open_questions
+      - file: book/13_design
   - caption: Reference
     chapters:
       - file: book/api

@@ -40,15 +40,17 @@ optimiser stalls on the first plateau. The search is therefore derivative-free:
 
 1. a coarse grid, ``phi1, phi2`` in steps of 15 deg and 5 values of ``log10(k1/k2)`` across the
    allowed range;
-2. a multi-start pattern search: around each of the best 3 feasible designs so far, the 26
-   neighbours of the ``(phi1, phi2, log10 k)`` cube at the current step, the best 3 of all
-   designs evaluated become the new centres, and the step halves (7.5, 3.75, 1.875, 0.94 deg);
-3. design A and the shortlisted cells of the 5-degree grid (the baselines) join the candidates.
+2. design A and the shortlisted cells of the 5-degree grid (the baselines) join the candidates;
+3. a multi-start pattern search: around each centre, the 26 neighbours of the
+   ``(phi1, phi2, log10 k)`` cube at the current step are evaluated, then the step halves
+   (7.5, 3.75, 1.875, 0.94 deg; a quarter of the coarse log-step for ``k``). The centres are
+   the best 3 feasible designs so far by success rate and the best 3 by the final rule below.
 
-Designs are ranked by success rate, then by lower mean force, then by longer reaction travel.
-The optimum is the best feasible design of everything evaluated; the Pareto set is every
-feasible design that no other evaluated feasible design beats in both success rate and mean
-force.
+The final rule: among the feasible designs whose success rate is within ``tie`` (one
+percentage point by default) of the best, the one with the lowest mean force (then the longer
+reaction travel). The optimum is chosen by that rule from everything evaluated; the Pareto set
+is every feasible design that no other evaluated feasible design beats in both success rate and
+mean force.
 """
 
 from __future__ import annotations
@@ -88,12 +90,15 @@ __all__ = [
     "rest_extent",
     "PAPER_A",
     "DEFAULT_MIN_TRAVEL",
+    "DEFAULT_TIE",
 ]
 
 #: The paper's optimum design A (length parameterisation): phi1, phi2 (deg), k1/k2.
 PAPER_A = (25.0, 45.0, 0.1)
 #: Default smallest reaction travel (link lengths): about 32 mm at the 127 mm prototype.
 DEFAULT_MIN_TRAVEL = 0.25
+#: Default tolerance within which success rates count as equal (one percentage point).
+DEFAULT_TIE = 0.01
 _MAX_POINTS = 100_000
 _COARSE_STEP = 15.0  # deg
 _N_STARTS = 3
@@ -436,6 +441,24 @@ def _order(sr: np.ndarray, mf: np.ndarray, tr: np.ndarray, d: np.ndarray) -> np.
                        -np.round(sr, 12)))
 
 
+def _select(sr: np.ndarray, mf: np.ndarray, tr: np.ndarray, d: np.ndarray,
+            candidates: np.ndarray, tie: float) -> np.ndarray:
+    """``candidates`` (indices) ordered by the optimiser's rule: the designs whose success rate
+    is within ``tie`` of the best candidate's come first, lowest mean force first (then longer
+    travel, then the coordinates); the others follow in :func:`_order`."""
+    candidates = np.asarray(candidates, dtype=int)
+    if candidates.size == 0:
+        return candidates
+    order = candidates[_order(sr[candidates], mf[candidates], tr[candidates], d[candidates])]
+    top = sr[order[0]]
+    near = order[sr[order] >= top - tie - 1e-12]
+    f = np.where(np.isfinite(mf[near]), mf[near], np.inf)
+    near = near[np.lexsort((d[near, 2], d[near, 1], d[near, 0], -np.minimum(tr[near], 1e9),
+                            -np.round(sr[near], 12), np.round(f, 9)))]
+    rest = order[sr[order] < top - tie - 1e-12]
+    return np.concatenate([near, rest])
+
+
 def pareto_front(success_rate, mean_force) -> np.ndarray:
     """Indices of the non-dominated designs (higher success rate, lower mean force).
 
@@ -638,11 +661,14 @@ class _Pool:
     def index(self, p1: float, p2: float, k: float) -> int:
         return self.keys[_key(p1, p2, math.log10(k))]
 
-    def ranked_feasible(self) -> np.ndarray:
+    def ranked_feasible(self, tie: float = 0.0, among=None) -> np.ndarray:
+        """Feasible designs (of ``among``, default all) best first by :func:`_select`."""
         a = self.arrays()
         d = np.c_[a["phi1"], a["phi2"], a["k_ratio"]]
-        order = _order(a["success_rate"], a["mean_force"], a["travel"], d)
-        return order[a["feasible"][order]]
+        cand = np.nonzero(a["feasible"])[0]
+        if among is not None:
+            cand = np.intersect1d(cand, np.asarray(list(among), dtype=int))
+        return _select(a["success_rate"], a["mean_force"], a["travel"], d, cand, tie)
 
 
 def _grid_shortlist(task: Task, r: np.ndarray, x: np.ndarray, w: np.ndarray,
@@ -694,7 +720,8 @@ def _neighbours(centre: np.ndarray, step: np.ndarray, lo: np.ndarray,
 def optimise(task: Task, *, k_ratio: tuple[float, float] = (0.01, 100.0),
              max_width: float | None = None, max_height: float | None = None,
              min_travel: float = DEFAULT_MIN_TRAVEL, points: int = 256, seed: int = 0,
-             options: Options | None = None, baselines: bool = True,
+             tie: float = DEFAULT_TIE, options: Options | None = None,
+             baselines: bool = True,
              progress: Callable[[str], None] | None = None) -> DesignResult:
     """The rest angles and stiffness ratio that grasp the largest share of a task.
 
@@ -718,6 +745,13 @@ def optimise(task: Task, *, k_ratio: tuple[float, float] = (0.01, 100.0),
         Size of the Sobol point set representing the task (ignored for sample tasks).
     seed : int
         Seed of the scrambled Sobol sequence: the same seed gives the same result.
+    tie : float
+        Success rates within ``tie`` of the best (a share, default :data:`DEFAULT_TIE`, one
+        percentage point) count as equal: among them the design with the lowest mean force
+        wins. Differences that small are within the resolution of a few hundred points, and
+        the success landscape is a broad plateau; the rule makes the answer the paper's
+        "largest range, then lowest force" and keeps it from jumping across the plateau when
+        the points change. 0 ranks by success rate alone (force breaks exact ties only).
     options : Options, optional
         Modelling choices of the engine.
     baselines : bool
@@ -755,6 +789,7 @@ def optimise(task: Task, *, k_ratio: tuple[float, float] = (0.01, 100.0),
     t_min = check_positive("min_travel", min_travel, allow_zero=True, hi=100.0)
     points = check_int("points", points, 1, _MAX_POINTS)
     seed = check_int("seed", seed, 0, 2**63 - 1)
+    tie = check_range("tie", tie, 0.0, 1.0)
     if not isinstance(baselines, bool):
         raise TypeError(f"baselines must be True or False, got {baselines!r}")
     r, x, w = task.points(points, seed)
@@ -780,9 +815,9 @@ def optimise(task: Task, *, k_ratio: tuple[float, float] = (0.01, 100.0),
             batch = cells[start:start + _N_GRID_SHORTLIST]
             pool.add(batch, "5-deg grid")
             idx = {pool.index(*c) for c in cells[:start + _N_GRID_SHORTLIST]}
-            ranked = [int(i) for i in pool.ranked_feasible() if int(i) in idx]
-            if ranked:
-                base_rows["grid"] = ranked[0]
+            ranked = pool.ranked_feasible(tie, among=idx)
+            if len(ranked):
+                base_rows["grid"] = int(ranked[0])
                 break
 
     # 3. multi-start pattern search in (phi1, phi2, log10 k)
@@ -791,8 +826,10 @@ def optimise(task: Task, *, k_ratio: tuple[float, float] = (0.01, 100.0),
     dlog = (lk_hi - lk_lo) / 4 if lk_hi > lk_lo else 0.0
     step = np.array([_COARSE_STEP / 2, _COARSE_STEP / 2, dlog / 2])
     for level in range(_N_LEVELS):
-        centres = pool.ranked_feasible()[:_N_STARTS]
-        if not len(centres):
+        # the best by success rate, and the best by the final rule (force within the tie)
+        centres = list(dict.fromkeys([*pool.ranked_feasible()[:_N_STARTS].tolist(),
+                                      *pool.ranked_feasible(tie)[:_N_STARTS].tolist()]))
+        if not centres:
             break
         a = pool.arrays()
         cand = np.concatenate([_neighbours(np.array([a["phi1"][i], a["phi2"][i],
@@ -803,14 +840,14 @@ def optimise(task: Task, *, k_ratio: tuple[float, float] = (0.01, 100.0),
         step = step / 2
 
     arr = pool.arrays()
-    ranked = pool.ranked_feasible()
+    ranked = pool.ranked_feasible(tie)
     baseline = {k: pool.design(i, label=k) for k, i in base_rows.items()}
     feas = np.nonzero(arr["feasible"])[0]
     front = feas[pareto_front(arr["success_rate"][feas], arr["mean_force"][feas])]
     pareto = [pool.design(int(i)) for i in front]
     fails = int(arr["n_solver_failures"].sum())
     constraints = {"max_width": w_max, "max_height": h_max, "min_travel": t_min,
-                   "k_ratio_min": k_lo, "k_ratio_max": k_hi}
+                   "k_ratio_min": k_lo, "k_ratio_max": k_hi, "tie": tie}
     common = dict(pareto=pareto, baseline=baseline, evaluated=arr, task=task,
                   constraints=constraints, n_points=len(r), seed=seed,
                   n_grasps=pool.n_grasps, n_solver_failures=fails)

@@ -12,7 +12,9 @@ Contents
 * :func:`plot_matrix` -- a labelled matrix of values (model variants against cases);
 * :func:`plot_configurations` -- drawings of rest configurations (Figs 11-13);
 * :func:`overlay_experiment` -- a reader's measurements (:func:`grasplib.studies.load_experiment`)
-  drawn over the simulation.
+  drawn over the simulation;
+* :func:`plot_design_front`, :func:`plot_design_fingers`, :func:`plot_design_variants` -- the
+  gripper optimiser's results (:mod:`grasplib.design`).
 """
 
 from __future__ import annotations
@@ -41,6 +43,11 @@ __all__ = [
     "draw_configuration",
     "plot_configurations",
     "overlay_experiment",
+    "DESIGN_MARKS",
+    "plot_design_front",
+    "plot_design_fingers",
+    "plot_design_variants",
+    "draw_design_summary",
 ]
 
 #: Marker style of the optimum configurations drawn on the maps.
@@ -331,3 +338,127 @@ def overlay_experiment(ax: Axes, exp: Experiment, measure: str = "x_c_max", *,
                         ha="center", fontsize=9, color="#c0392b", zorder=6)
     return len(exp)
 
+
+
+# --------------------------------------------------------------------------- design optimiser
+
+#: How the optimiser's figures mark the designs (optimum, paper's A, best 5-degree grid cell).
+DESIGN_MARKS = {
+    "optimum": {"marker": "*", "ms": 14, "mfc": "#c0392b", "mec": "k", "mew": 0.8},
+    "A": {"marker": "o", "ms": 8, "mfc": "white", "mec": "k", "mew": 1.5},
+    "grid": {"marker": "s", "ms": 7, "mfc": "#f4d03f", "mec": "k", "mew": 1.0},
+}
+_DESIGN_NAMES = {"optimum": "optimum", "A": "paper's A", "grid": "best 5° cell"}
+
+
+def plot_design_front(res, ax: Axes | None = None, *, legend: bool = True) -> Axes:
+    """Success rate against mean force of every feasible design a search evaluated, its Pareto
+    set (the staircase), the optimum, design A and the best grid cell.
+
+    ``res`` is a :class:`grasplib.design.DesignResult`; forces as ``f_R l / k_T``.
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 3.8), constrained_layout=True)
+    a = res.evaluated
+    f = a["feasible"] & np.isfinite(a["mean_force"]) & (a["success_rate"] > 0)
+    ax.plot(100 * a["success_rate"][f], a["mean_force"][f], ".", color=COLORS["rest"], ms=4,
+            label="designs evaluated", zorder=1)
+    if res.pareto:
+        sr = 100 * np.array([p.success_rate for p in res.pareto])
+        mf = np.array([p.mean_force for p in res.pareto])
+        ax.step(sr, mf, where="post", color=COLORS["link"], lw=1.6, zorder=2)
+        ax.plot(sr, mf, "o", color=COLORS["link"], ms=4, label="Pareto set", zorder=3)
+    marks = [("optimum", res.best)] + [(k, v) for k, v in res.baseline.items()]
+    for key, d in marks:
+        if d is None or not np.isfinite(d.mean_force):
+            continue
+        name = _DESIGN_NAMES.get(key, key) + ("" if d.feasible else " (infeasible)")
+        ax.plot(100 * d.success_rate, d.mean_force, ls="none", label=name, zorder=5,
+                **DESIGN_MARKS.get(key, DESIGN_MARKS["A"]))
+    ax.set_xlabel("grasps that succeed (% of the task)")
+    ax.set_ylabel(r"mean peak force $f_R\,l/k_T$")
+    ax.set_yscale("symlog", linthresh=0.01)
+    ax.grid(True, alpha=0.3)
+    if legend:
+        ax.legend(loc="upper left", fontsize=9, framealpha=0.9)
+    return ax
+
+
+def _design_title(label: str, d, res) -> str:
+    text = (f"{label}: ({d.phi1:.3g}°, {d.phi2:.3g}°), $k_1/k_2$ = {d.k_ratio:.2g}\n"
+            f"success {100 * d.success_rate:.1f} %")
+    ph = res.physical(d)
+    if ph:
+        text += f", {ph['width_mm']:.0f} mm wide"
+    elif not d.feasible:
+        text += " (infeasible)"
+    return text
+
+
+def plot_design_fingers(res, *, objects: Sequence[float] = (), panel_size: float = 2.45,
+                        ncols: int = 3) -> Figure:
+    """The optimum drawn at rest beside the paper's A and the best cell of the 5-degree grid
+    (unit links, common limits). ``objects`` are radii in ``l`` drawn above for scale."""
+    designs = [("optimum", res.best)] + list(res.baseline.items())
+    designs = [(k, d) for k, d in designs if d is not None]
+    return _fingers_figure([(_design_title(_DESIGN_NAMES.get(k, k), d, res), d)
+                            for k, d in designs], objects=objects, panel_size=panel_size,
+                           ncols=ncols)
+
+
+def _fingers_figure(items, *, objects: Sequence[float], panel_size: float,
+                    ncols: int) -> Figure:
+    n = len(items)
+    ncols = min(ncols, n)
+    nrows = math.ceil(n / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(panel_size * ncols, panel_size * nrows),
+                             constrained_layout=True, squeeze=False)
+    extent = [0.0, 0.0]
+    for ax, (title, d) in zip(axes.flat, items, strict=False):
+        draw_configuration(ax, d.phi1, d.phi2, objects=objects)
+        ax.set_title(title, fontsize=9)
+        top = max(d.height, 0.0) + (2 * max(objects) + 0.05 if objects else 0.0)
+        extent[0] = max(extent[0], d.width)
+        extent[1] = max(extent[1], top)
+    for k, ax in enumerate(axes.flat):
+        if k >= n:
+            ax.set_visible(False)
+        ax.set_xlim(-extent[0] - 0.1, extent[0] + 0.1)
+        ax.set_ylim(-0.15, extent[1] + 0.1)
+    return fig
+
+
+def plot_design_variants(variants: Mapping[str, object], *, objects: Sequence[float] = (),
+                         panel_size: float = 2.45, ncols: int = 3) -> Figure:
+    """The optimum of each task variant drawn at rest (``variants``: label -> DesignResult)."""
+    items = []
+    for label, res in variants.items():
+        d = res.best
+        if d is None:
+            continue
+        gain = 100 * (d.success_rate - res.baseline["A"].success_rate) if "A" in \
+            res.baseline else float("nan")
+        items.append((f"{label}\n({d.phi1:.3g}°, {d.phi2:.3g}°), $k_1/k_2$ = {d.k_ratio:.2g}"
+                      f"\n{100 * d.success_rate:.0f} % (A {gain:+.0f} pts)", d))
+    return _fingers_figure(items, objects=objects, panel_size=panel_size, ncols=ncols)
+
+
+def draw_design_summary(fig: Figure, res, *, objects: Sequence[float] = ()) -> None:
+    """Fill ``fig`` with the Pareto plot of a search (left) and its optimum at rest (right):
+    the picture of the design explorers (live and precomputed)."""
+    gs = fig.add_gridspec(1, 5)
+    ax = fig.add_subplot(gs[0, :3])
+    plot_design_front(res, ax, legend=True)
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    ax2 = fig.add_subplot(gs[0, 3:])
+    d = res.best
+    if d is None:
+        ax2.set_axis_off()
+        ax2.text(0.5, 0.5, "no feasible design", ha="center", va="center",
+                 transform=ax2.transAxes)
+        return
+    draw_configuration(ax2, d.phi1, d.phi2, objects=objects)
+    ax2.set_title(_design_title("optimum", d, res), fontsize=9)
+    top = max(d.height, 0.0) + (2 * max(objects) + 0.05 if objects else 0.0)
+    ax2.set_xlim(-max(d.width, 0.3) - 0.1, max(d.width, 0.3) + 0.1)
+    ax2.set_ylim(-0.15, max(top, 0.5) + 0.1)

@@ -25,7 +25,8 @@ from . import plots
 from .geometry import Finger
 from .simulate import Options, simulate
 
-__all__ = ["GraspExplorer", "KinematicsExplorer", "grasp_explorer", "kinematics_explorer"]
+__all__ = ["GraspExplorer", "KinematicsExplorer", "grasp_explorer", "kinematics_explorer",
+           "DesignExplorer", "design_explorer"]
 
 
 def _render(fig: Figure, dpi: int) -> bytes:
@@ -282,3 +283,118 @@ class KinematicsExplorer:
 def kinematics_explorer(**kwargs: Any) -> KinematicsExplorer:
     """Build a :class:`KinematicsExplorer` (keyword arguments as its constructor)."""
     return KinematicsExplorer(**kwargs)
+
+
+class DesignExplorer:
+    """Sliders for a grasping task and a button that re-optimises the gripper for it.
+
+    The task (object radii and offsets in link lengths, friction) and the constraints (largest
+    finger width, smallest reaction travel) are set with sliders; *Optimise* runs
+    :func:`grasplib.design.optimise` (a few seconds to a minute, depending on ``points``) and
+    draws the Pareto set and the optimum at rest. Nothing is computed until the button is
+    pressed (or :meth:`run` is called).
+
+    Parameters
+    ----------
+    radius, offset : (float, float)
+        Initial ranges of ``r / l`` and ``x_c / l``.
+    mu : float
+        Initial friction coefficient.
+    points : int
+        Size of the Sobol point set of each search.
+    run : bool
+        Optimise once at construction.
+    dpi : int
+        Resolution of the picture.
+
+    Attributes
+    ----------
+    result : DesignResult or None
+        The last search.
+    n_runs : int
+        Searches run so far.
+    """
+
+    def __init__(self, radius: tuple[float, float] = (0.3, 0.9),
+                 offset: tuple[float, float] = (0.0, 1.2), mu: float = 2.0, *,
+                 points: int = 128, run: bool = False, dpi: int = 80) -> None:
+        import ipywidgets as w
+
+        self.dpi = dpi
+        self.result = None
+        self.n_runs = 0
+        lay = w.Layout(width="98%")
+        style = {"description_width": "90px"}
+
+        def rng(desc, value, lo, hi):
+            return w.FloatRangeSlider(value=value, min=lo, max=hi, step=0.05, description=desc,
+                                      continuous_update=False, readout_format=".2f",
+                                      layout=lay, style=style)
+
+        def fs(desc, value, lo, hi, step):
+            return w.FloatSlider(value=value, min=lo, max=hi, step=step, description=desc,
+                                 continuous_update=False, readout_format=".2f", layout=lay,
+                                 style=style)
+
+        self.sliders: dict[str, Any] = {
+            "radius": rng("r / l", radius, 0.05, 1.5),
+            "offset": rng("x_c / l", offset, 0.0, 2.0),
+            "mu": fs("μ", mu, 0.0, 3.0, 0.05),
+            "max_width": fs("width ≤ (l)", 2.0, 0.5, 2.0, 0.05),
+            "min_travel": fs("travel ≥ (l)", 0.25, 0.0, 0.6, 0.05),
+            "points": w.Dropdown(options=[32, 64, 128, 256, 512], value=points,
+                                 description="points", layout=w.Layout(width="200px"),
+                                 style=style),
+        }
+        self.button = w.Button(description="Optimise", button_style="primary")
+        self.button.on_click(lambda _b: self.run())
+        self.status = w.HTML("Set the task and press <b>Optimise</b>.")
+        self.image = w.Image(format="png", layout=w.Layout(width="98%"))
+        self.widget = w.VBox([*self.sliders.values(), w.HBox([self.button]), self.status,
+                              self.image])
+        if run:
+            self.run()
+
+    def task(self):
+        """The :class:`grasplib.design.Task` of the current slider values."""
+        from .design import Task
+
+        s = self.sliders
+        return Task(radius=tuple(s["radius"].value), offset=tuple(s["offset"].value),
+                    mu=s["mu"].value)
+
+    def run(self):
+        """Optimise for the current task and redraw; returns the result."""
+        from . import studyplots
+        from .design import optimise
+
+        s = self.sliders
+        self.status.value = "optimising ..."
+        width = s["max_width"].value
+        res = optimise(self.task(), max_width=None if width >= 2.0 else width,
+                       min_travel=s["min_travel"].value, points=int(s["points"].value),
+                       progress=lambda line: setattr(self.status, "value", line))
+        self.result = res
+        self.n_runs += 1
+        fig = Figure(figsize=(7.2, 3.4), layout="constrained")
+        studyplots.draw_design_summary(fig, res)
+        self.image.value = _render(fig, self.dpi)
+        self.status.value = "<br>".join(_html_escape(line) for line in
+                                        res.summary().splitlines())
+        return res
+
+    def _ipython_display_(self) -> None:
+        from IPython.display import display
+
+        display(self.widget)
+
+
+def _html_escape(text: str) -> str:
+    import html
+
+    return html.escape(text)
+
+
+def design_explorer(**kwargs: Any) -> DesignExplorer:
+    """Build a :class:`DesignExplorer` (keyword arguments as its constructor)."""
+    return DesignExplorer(**kwargs)

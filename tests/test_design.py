@@ -43,21 +43,37 @@ def result(task) -> DesignResult:
     return optimise(task, points=N, seed=0)
 
 
-def _rank_key(sr: float, mf: float) -> tuple[float, float]:
-    return (-round(sr, 12), round(mf, 9) if math.isfinite(mf) else math.inf)
+def _no_better(sr: float, mf: float, rates, forces, tie: float) -> bool:
+    """The optimiser's rule: ``(sr, mf)`` is within ``tie`` of the best rate of ``rates``, and
+    no design within ``tie`` of that best has a lower mean force."""
+    rates, forces = np.asarray(rates), np.asarray(forces)
+    top = rates.max()
+    near = rates >= top - tie - 1e-12
+    f = np.where(np.isfinite(forces), forces, np.inf)
+    return bool(sr >= top - tie - 1e-12 and np.all(f[near] >= (mf if math.isfinite(mf)
+                                                                else np.inf) - 1e-12))
 
 
 def test_optimum_is_at_least_as_good_as_every_design_evaluated(result):
     a = result.evaluated
     assert result.ok and result.finger is not None
     assert a["phi1"].size > 100  # a real search happened
-    best = _rank_key(result.success_rate, result.mean_force)
-    feas = np.nonzero(a["feasible"])[0]
-    assert feas.size > 0
-    for i in feas:
-        assert best <= _rank_key(a["success_rate"][i], a["mean_force"][i])
+    feas = a["feasible"]
+    assert feas.sum() > 0
+    tie = result.constraints["tie"]
+    assert tie == 0.01
+    assert _no_better(result.success_rate, result.mean_force, a["success_rate"][feas],
+                      a["mean_force"][feas], tie)
     assert result.travel >= result.constraints["min_travel"]
     assert result.n_solver_failures == 0
+
+
+def test_with_no_tie_the_optimum_has_the_highest_success_rate(task):
+    res = optimise(task, points=8, seed=1, tie=0.0, baselines=False)
+    a = res.evaluated
+    assert res.success_rate == a["success_rate"][a["feasible"]].max()
+    assert _no_better(res.success_rate, res.mean_force, a["success_rate"][a["feasible"]],
+                      a["mean_force"][a["feasible"]], 0.0)
 
 
 def test_optimum_beats_every_cell_of_the_5_degree_grid(task, result):
@@ -68,9 +84,16 @@ def test_optimum_beats_every_cell_of_the_5_degree_grid(task, result):
     rate, travel = m["success_rate"], m["travel"]
     feasible = travel >= result.constraints["min_travel"]
     assert feasible.any()
-    assert result.success_rate >= rate[feasible].max() - 1e-12
+    tie = result.constraints["tie"]
+    # the optimum is within the tie of the best cell, and no better by the same rule
+    assert result.success_rate >= rate[feasible].max() - tie - 1e-12
+    both_r = np.r_[rate[feasible], result.success_rate]
+    both_f = np.r_[m["mean_force"][feasible], result.mean_force]
+    assert _no_better(result.success_rate, result.mean_force, both_r, both_f, tie)
     grid = result.baseline["grid"]
-    assert result.success_rate >= grid.success_rate
+    assert _no_better(result.success_rate, result.mean_force,
+                      [result.success_rate, grid.success_rate],
+                      [result.mean_force, grid.mean_force], tie)
     # the baseline is a real cell of the grid, with its measures on these points
     i = int(np.nonzero((cells == [grid.phi1, grid.phi2, grid.k_ratio]).all(axis=1))[0][0])
     assert grid.success_rate == pytest.approx(rate[i])
@@ -83,7 +106,7 @@ def test_baseline_A_is_design_A_on_the_same_points(task, result):
     r, x, w = task.points(N, 0)
     res = simulate_batch(*PAPER_A, task.mu, r, x)
     assert a.success_rate == pytest.approx(float((res.success * w).sum()))
-    assert result.success_rate >= a.success_rate
+    assert result.success_rate >= a.success_rate - result.constraints["tie"]
 
 
 def test_paper_setting_lands_in_the_paper_optimum_region():
@@ -99,7 +122,7 @@ def test_paper_setting_lands_in_the_paper_optimum_region():
     assert 14.0 <= f.phi1 <= 45.0, f
     assert 35.0 <= f.phi2 <= 55.0, f
     assert f.k_ratio < 1.0, f
-    assert res.success_rate >= res.baseline["A"].success_rate
+    assert res.success_rate >= res.baseline["A"].success_rate - res.constraints["tie"]
 
 
 def test_evaluate_matches_the_engine():
@@ -207,6 +230,7 @@ BAD_OPTIMISE = [
     (dict(points=2.5), TypeError, "points"),
     (dict(seed=-1), ValueError, "seed"),
     (dict(options="fast"), TypeError, "options"),
+    (dict(tie=1.5), ValueError, "tie"),
 ]
 
 
