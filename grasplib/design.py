@@ -388,12 +388,12 @@ def evaluate(designs, task: Task, *, points: int = 256, seed: int = 0,
         point reaches the deflection limit), ``n_solver_failures``; one entry per design.
     """
     check_instance("task", task, Task)
-    d = check_real_array_2d(designs)
+    d = _check_designs(designs)
     r, x, w = task.points(points, seed)
     return _evaluate(d, task.mu, r, x, w, options)
 
 
-def check_real_array_2d(designs) -> np.ndarray:
+def _check_designs(designs) -> np.ndarray:
     """``designs`` as an ``(n, 3)`` float array of ``(phi1, phi2, k_ratio)``, checked."""
     from ._checks import check_real_array
 

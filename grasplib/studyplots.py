@@ -351,16 +351,22 @@ DESIGN_MARKS = {
 _DESIGN_NAMES = {"optimum": "optimum", "A": "paper's A", "grid": "best 5° cell"}
 
 
-def plot_design_front(res, ax: Axes | None = None, *, legend: bool = True) -> Axes:
+def plot_design_front(res, ax: Axes | None = None, *, legend: bool = True,
+                      window: float | None = None) -> Axes:
     """Success rate against mean force of every feasible design a search evaluated, its Pareto
     set (the staircase), the optimum, design A and the best grid cell.
 
-    ``res`` is a :class:`grasplib.design.DesignResult`; forces as ``f_R l / k_T``.
+    ``res`` is a :class:`grasplib.design.DesignResult`; forces as ``f_R l / k_T``. ``window``
+    (percentage points) shows only the designs within that much of the best success rate.
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(6.4, 3.8), constrained_layout=True)
     a = res.evaluated
     f = a["feasible"] & np.isfinite(a["mean_force"]) & (a["success_rate"] > 0)
+    if window is not None and f.any():
+        top = 100 * a["success_rate"][f].max()
+        f &= 100 * a["success_rate"] >= top - window
+        ax.set_xlim(max(top - window, 0.0) - 0.5, top + 0.02 * window + 0.5)
     ax.plot(100 * a["success_rate"][f], a["mean_force"][f], ".", color=COLORS["rest"], ms=4,
             label="designs evaluated", zorder=1)
     if res.pareto:
@@ -409,17 +415,20 @@ def plot_design_fingers(res, *, objects: Sequence[float] = (), panel_size: float
 def _fingers_figure(items, *, objects: Sequence[float], panel_size: float,
                     ncols: int) -> Figure:
     n = len(items)
-    ncols = min(ncols, n)
+    ncols = max(min(ncols, n), 1)
     nrows = math.ceil(n / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(panel_size * ncols, panel_size * nrows),
+    extent = [0.3, 0.3]
+    for _, d in items:
+        extent[0] = max(extent[0], d.width)
+        extent[1] = max(extent[1], max(d.height, 0.0)
+                        + (2 * max(objects) + 0.05 if objects else 0.0))
+    # panels as tall as the drawings need (equal aspect), plus room for a 3-line title
+    height = panel_size * (extent[1] + 0.25) / (2 * extent[0] + 0.2) + 0.6
+    fig, axes = plt.subplots(nrows, ncols, figsize=(panel_size * ncols, height * nrows),
                              constrained_layout=True, squeeze=False)
-    extent = [0.0, 0.0]
     for ax, (title, d) in zip(axes.flat, items, strict=False):
         draw_configuration(ax, d.phi1, d.phi2, objects=objects)
         ax.set_title(title, fontsize=9)
-        top = max(d.height, 0.0) + (2 * max(objects) + 0.05 if objects else 0.0)
-        extent[0] = max(extent[0], d.width)
-        extent[1] = max(extent[1], top)
     for k, ax in enumerate(axes.flat):
         if k >= n:
             ax.set_visible(False)
