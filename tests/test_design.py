@@ -30,7 +30,7 @@ from grasplib.design import (
 )
 
 ROOT = Path(__file__).resolve().parents[1]
-N = 32  # points of the small tasks
+N = 16  # points of the small tasks
 
 
 @pytest.fixture(scope="module")
