@@ -453,11 +453,12 @@ def plot_design_variants(variants: Mapping[str, object], *, objects: Sequence[fl
 
 
 def draw_design_summary(fig: Figure, res, *, objects: Sequence[float] = ()) -> None:
-    """Fill ``fig`` with the Pareto plot of a search (left) and its optimum at rest (right):
-    the picture of the design explorers (live and precomputed)."""
+    """Fill ``fig`` with the Pareto plot of a search (left; designs within 30 percentage points
+    of the best) and its optimum at rest (right): the picture of the design explorers (live and
+    precomputed)."""
     gs = fig.add_gridspec(1, 5)
     ax = fig.add_subplot(gs[0, :3])
-    plot_design_front(res, ax, legend=True)
+    plot_design_front(res, ax, legend=True, window=30)
     ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
     ax2 = fig.add_subplot(gs[0, 3:])
     d = res.best
