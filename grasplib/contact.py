@@ -433,11 +433,11 @@ def _eval_tip_stick(p, y, aux, opts):
     two, lim = link1_margin(q1, p.xc, cy, p.r, p.l), limit_margin(q1, q2, opts.limit)
     ev[s2 < 0.0] = E_TO_L2
     ev[two < 0.0] = E_TWO_POINT
-    ev[lim < 0.0] = E_LIMIT
     slip = np.abs(fT) > mu * fN
     pull = (fN < 0.0) & (np.abs(fT) <= mu * np.abs(fN))
     ev[slip] = E_SLIP
     ev[pull] = E_PULL
+    ev[lim < 0.0] = E_LIMIT
     fR = np.hypot(fN, fT)
     with np.errstate(invalid="ignore"):  # inf - inf where the stuck state is singular
         cone = (mu * fN - np.abs(fT)) * p.l / p.k2

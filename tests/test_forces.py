@@ -246,6 +246,21 @@ def test_default_steps_do_not_cross_folds():
     assert "friction_lock" not in set(names_a)
 
 
+def test_flat_finger_pushed_down_at_the_tip_is_at_the_limit():
+    """phi1 = 0: link 1 starts flat, so a tip contact that turns it down (the stuck tip would
+    pull, or slip) ends at the deflection limit at once, whatever the event tolerance. (Before,
+    the pull won over the limit and the outcome, 'outside' or a link-1 wrap, depended on
+    whether the located event lay below 1e-9 l.)"""
+    s = {"p1": np.zeros(3), "p2": np.array([75.0, 85.0, 90.0]), "k": np.full(3, 0.1),
+         "r": np.full(3, 0.5), "x": np.array([0.8, 0.7, 0.6])}
+    for opts in (DEFAULT, REFINED):
+        names = _run(s, options=opts).outcome_names()
+        assert list(names) == ["deflection_limit"] * 3, (opts, names)
+    flat = [Finger(0.0, b, 0.1, MU) for b in (75.0, 85.0, 90.0)]
+    assert ([g.x_c_max for g in batch_ranges(flat, [0.5] * 3)]
+            == [g.x_c_max for g in batch_ranges(flat, [0.5] * 3, options=REFINED)])
+
+
 def test_stiffness_magnitude_changes_nothing():
     s = _sample(3, 150, 50)
     base = _run(s)
