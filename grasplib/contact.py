@@ -386,6 +386,69 @@ def link2_normal_force(p, q1, q2, s):
         return np.where(np.abs(s) >= np.abs(lever), -p.k2 * th2 / s, -p.k1 * th1 / lever)
 
 
+def _link2_residual_slope(p, y, q1):
+    """The residual of :func:`link2_at_angle` and its derivative in ``q1``: ``(res, d res /
+    d q1)``, both in ``k2`` units (NaN where joint 2 is inside the circle)."""
+    cy = p.y0 - y
+    c1, s1 = np.cos(q1), np.sin(q1)
+    dx, dy = p.xc - p.l * c1, cy - p.l * s1
+    ddx, ddy = p.l * s1, -p.l * c1  # d(dx, dy) / d q1
+    dist2 = dx * dx + dy * dy
+    dist = np.sqrt(dist2)
+    ddist = (dx * ddx + dy * ddy) / dist
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.sqrt(dist2 - p.r * p.r)
+        q2 = np.arctan2(dy, dx) - np.arcsin(p.r / dist)
+        dq2 = (dx * ddy - dy * ddx) / dist2 + p.r * ddist / (dist * s)
+        ds = dist * ddist / s
+    gamma = wrap_angle(q2 - q1)
+    dgamma = dq2 - 1.0
+    th1, th2 = q1 - p.phi1, gamma - p.phi2
+    cg, sg = np.cos(gamma), np.sin(gamma)
+    lever = p.l * cg + s + p.mu * p.l * sg
+    dlever = p.l * (p.mu * cg - sg) * dgamma + ds
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fN = -p.k2 * th2 / s
+        dfN = -p.k2 * (dgamma * s - th2 * ds) / (s * s)
+    return (p.k1 * th1 + fN * lever) / p.k2, (p.k1 + dfN * lever + fN * dlever) / p.k2
+
+
+def _newton_slope(fun, p, y, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4):
+    """:func:`_newton` with an analytic slope: ``fun(u, p, y)`` returns ``(f, df/du)``, so
+    each iteration costs one evaluation (at the new point) instead of two."""
+    u = np.array(u0, dtype=float)
+    ok = np.zeros(u.shape, dtype=bool)
+    live = np.arange(u.size)
+    f, df = fun(u, p, y)
+    for _ in range(maxit):
+        conv = np.abs(f) < tol
+        ok[live[conv]] = True
+        with np.errstate(divide="ignore", invalid="ignore"):  # a flat slope: the full step
+            step = np.clip(-f / df, -du_max, du_max)
+        ul = u[live]
+        # at round-off level a steep residual cannot get below tol, but the step vanishes
+        flat = (np.abs(step) <= 1e-12 * np.maximum(1.0, np.abs(ul))) & (np.abs(f) < 1e-10)
+        ok[live[flat]] = True
+        keep = ~conv & ~flat & np.isfinite(f) & np.isfinite(step)
+        if not keep.all():
+            live, f, p, y, ul, step = live[keep], f[keep], p.take(keep), y[keep], ul[keep], \
+                step[keep]
+        if live.size == 0:
+            break
+        fn, dfn = fun(ul + step, p, y)
+        for _ in range(backtracks):
+            bad = ~(np.abs(fn) <= 2.0 * np.abs(f) + 1e-12)
+            if not bad.any():
+                break
+            step[bad] *= 0.5
+            fn[bad], dfn[bad] = fun(ul[bad] + step[bad], p.take(bad), y[bad])
+        u[live] = ul + step
+        f, df = fn, dfn
+    if live.size:
+        ok[live[np.abs(f) < tol]] = True
+    return u, ok
+
+
 def link2_at_angle(p, y, q1):
     """Link 2 tangent to the circle for a given link-1 angle ``q1`` (used to follow a snap).
 
@@ -496,8 +559,8 @@ def _eval_link2(p, y, aux, opts):
     by_q = ~by_s
     if by_q.any():
         pq, yq = p.take(by_q), y[by_q]
-        qi, okq = _newton(lambda u, pp, yy, _: link2_at_angle(pp, yy, u)[2],
-                          pq, yq, sig[by_q], aux["u"][by_q])
+        qi, okq = _newton_slope(lambda u, pp, yy: _link2_residual_slope(pp, yy, u), pq, yq,
+                                aux["u"][by_q])
         si, q2[by_q], _ = link2_at_angle(pq, yq, qi)
         s[by_q], q1[by_q], ok[by_q] = si, qi, okq
     fN = link2_normal_force(p, q1, q2, s)
@@ -620,8 +683,44 @@ def _tip_slide_residual(p, y, z, sigma, eq5="derived"):
     ], axis=1)
 
 
+def _tip_slide_jacobian(p, y, z, sigma, eq5="derived"):
+    """Jacobian of :func:`_tip_slide_residual` with respect to ``z``, shape ``(n, 4, 4)``
+    (rows: the residuals; columns: ``theta1, theta2, alpha, f_N``)."""
+    th1, th2, al, fn = z.T
+    q1 = p.phi1 + th1
+    q2 = q1 + p.phi2 + th2
+    tx = p.l * (np.cos(q1) + np.cos(q2))
+    ty = p.l * (np.sin(q1) + np.sin(q2))
+    rho2 = tx * tx + ty * ty
+    rho = np.sqrt(rho2)
+    psi = np.arctan2(ty, tx)
+    # the tip moves by (-ty, tx) per theta1 and by l (-sin q2, cos q2) per theta2
+    dtx2, dty2 = -p.l * np.sin(q2), p.l * np.cos(q2)
+    dpsi2 = (tx * dty2 - ty * dtx2) / rho2
+    drho2 = (tx * dtx2 + ty * dty2) / rho
+    sb = -1.0 if eq5 == "derived" else 1.0  # d(b2)/d(alpha)
+    b2 = sb * al
+    c2, s2 = np.cos(q2 + b2), np.sin(q2 + b2)
+    a2 = c2 - sigma * p.mu * s2
+    da2 = -s2 - sigma * p.mu * c2  # d a2 / d(q2 + b2)
+    c1, s1 = np.cos(psi - al), np.sin(psi - al)
+    a1 = c1 - sigma * p.mu * s1
+    da1 = -s1 - sigma * p.mu * c1  # d a1 / d(psi - alpha)
+    k1, k2, l = p.k1, p.k2, p.l
+    zero = np.zeros_like(th1)
+    return np.stack([
+        np.stack([-ty / l, dtx2 / l, -p.r * np.cos(al) / l, zero], axis=1),
+        np.stack([tx / l, dty2 / l, -p.r * np.sin(al) / l, zero], axis=1),
+        np.stack([l * fn * da2 / k2, 1.0 + l * fn * da2 / k2, sb * l * fn * da2 / k2,
+                  l * a2 / k2], axis=1),
+        np.stack([(k1 + rho * fn * da1) / k2, fn * (drho2 * a1 + rho * da1 * dpsi2) / k2,
+                  -rho * fn * da1 / k2, rho * a1 / k2], axis=1),
+    ], axis=1)
+
+
 def solve_tip_slide(p, y, z0, sigma, eq5="derived", maxit=40, tol=1e-12):
-    """Sliding-tip equilibrium by a vectorised 4-D Newton iteration from ``z0``.
+    """Sliding-tip equilibrium by a vectorised 4-D Newton iteration from ``z0`` (analytic
+    Jacobian, :func:`_tip_slide_jacobian`).
 
     ``z0`` (rows ``theta1, theta2, alpha, f_N``) is the previous state when continuing, or
     the undeflected finger for a snap. Returns ``(z, ok)``; ``ok`` means converged (it says
@@ -629,7 +728,6 @@ def solve_tip_slide(p, y, z0, sigma, eq5="derived", maxit=40, tol=1e-12):
     """
     z = np.array(z0, dtype=float)
     n = z.shape[0]
-    fscale = p.k2 / p.l
     live = np.arange(n)
     ok = np.zeros(n, dtype=bool)
     for _ in range(maxit):
@@ -642,11 +740,7 @@ def solve_tip_slide(p, y, z0, sigma, eq5="derived", maxit=40, tol=1e-12):
         if live.size == 0:
             break
         pl, yl, sl, zl = p.take(live), y[live], sigma[live], z[live]
-        jac = np.empty((live.size, 4, 4))
-        for j in range(4):
-            dz = np.zeros((live.size, 4))
-            dz[:, j] = 1e-7 * (fscale[live] if j == 3 else 1.0)
-            jac[:, :, j] = (_tip_slide_residual(pl, yl, zl + dz, sl, eq5) - f) / dz[:, j:j + 1]
+        jac = _tip_slide_jacobian(pl, yl, zl, sl, eq5)
         with np.errstate(all="ignore"):
             det = np.linalg.det(jac)
             good = np.isfinite(det) & (np.abs(det) > 1e-300)

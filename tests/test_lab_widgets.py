@@ -68,3 +68,37 @@ def test_explorer_redraws_when_a_slider_moves(browser, lab, notebook):
     finally:
         context.close()
 
+
+
+def test_design_explorer_reoptimises_on_demand(browser, lab):
+    """Chapter 13: change the task with a slider, press *Optimise*: the picture is redrawn."""
+    notebook = "13_design.ipynb"
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    try:
+        page = context.new_page()
+        foreign = lab_server.record_foreign_requests(page, lab)
+        errors: list[str] = []
+        page.on("pageerror", lambda exc: errors.append(str(exc)))
+        lab_server.open_and_run_all(page, lab, notebook, RUN_TIMEOUT_S)
+        button = page.locator(f"{lab_server.CURRENT_NOTEBOOK} .jp-OutputArea-output "
+                              "button", has_text="Optimise").first
+        button.wait_for(timeout=30_000)
+        explorer = page.locator(f"{lab_server.CURRENT_NOTEBOOK} .jp-OutputArea-output "
+                                ".jupyter-widgets.widget-vbox",
+                                has=page.locator("button", has_text="Optimise")).first
+        picture = explorer.locator("img").first
+        before = picture.get_attribute("src")
+        value = lab_server.slider_value(page, explorer, "μ")
+        lab_server.drag_slider(page, explorer, "μ", -40)
+        assert lab_server.slider_value(page, explorer, "μ") != value, "μ did not move"
+        button.click()
+        try:
+            page.wait_for_function("([img, src]) => img.src !== src && img.src.length > 1000",
+                                   arg=[picture.element_handle(), before], timeout=120_000)
+        except Exception:  # noqa: BLE001 - turned into the assertion below
+            pass
+        assert picture.get_attribute("src") != before, "Optimise did not redraw the picture"
+        assert errors == [], f"{notebook}: JavaScript errors in JupyterLab: {errors}"
+        assert foreign == [], f"{notebook}: JupyterLab tried to reach {foreign}"
+    finally:
+        context.close()
