@@ -538,10 +538,7 @@ class _Engine:
         # takes: its force is not counted (the last admissible stuck state was)
         counted = ev.ok & (ev.event != C.E_SLIP) & (ev.event != C.E_PULL)
         self._record_force(idx, np.where(counted, ev.fR, 0.0))
-        self._count_event(idx)
-        self.mode[idx] = _MODE_STEP
-        self.h[idx] = self.h0
-        self._new_stretch(idx)
+        self._restart(idx, y)
 
     def _classify(self, idx, y, ev):
         """The events as they are handled: a separation through infinity is the friction
@@ -769,7 +766,8 @@ class _Engine:
                 self._finish(sel[rest], O_SOLVER_FAILURE)
 
     def _restart(self, idx, y):
-        """Grasps ``idx`` go on stepping from a snapped state at travel ``y``."""
+        """Grasps ``idx`` go on stepping from a new state (an event, a snap) at travel ``y``:
+        a new smooth stretch, counted as an event."""
         self.y[idx] = y
         self.mode[idx] = _MODE_STEP
         self.h[idx] = self.h0
@@ -980,12 +978,11 @@ class _Engine:
         secant prediction (the last step's rates) by more than half its own size: near a fold
         such a step crosses onto the far (unstable) half of the branch.
         """
-        turn = np.maximum(np.abs(wrap_angle(ev.q1 - self.q1[idx])),
-                          np.abs(wrap_angle(ev.q2 - self.q2[idx])))
+        d1 = wrap_angle(ev.q1 - self.q1[idx])
+        turn = np.maximum(np.abs(d1), np.abs(wrap_angle(ev.q2 - self.q2[idx])))
         d_alpha = np.abs(wrap_angle(ev.alpha - self.alpha[idx]))
         turn = np.where(np.isnan(d_alpha), turn, np.maximum(turn, d_alpha))
         dy = ytry - y
-        d1 = wrap_angle(ev.q1 - self.q1[idx])
         d2 = wrap_angle(ev.q2 - ev.q1 - self.q2[idx] + self.q1[idx])
         with np.errstate(invalid="ignore", divide="ignore"):
             dev = np.maximum(np.abs(d1 - self.rate[0, idx] * dy),

@@ -282,6 +282,16 @@ def draw_configuration(ax: Axes, phi1: float, phi2: float, *, scale: float = 1.0
         spine.set_visible(False)
 
 
+def _frame_panels(axes, n: int, extent) -> None:
+    """Hide the panels after the first ``n`` and give every panel the limits of ``extent``
+    (half-width, height) of the drawings, with a small margin."""
+    for k, ax in enumerate(axes.flat):
+        if k >= n:
+            ax.set_visible(False)
+        ax.set_xlim(-extent[0] - 0.1, extent[0] + 0.1)
+        ax.set_ylim(-0.15, extent[1] + 0.1)
+
+
 def plot_configurations(configs: Mapping[str, tuple[float, float]], *, normalise: str = "l",
                         ncols: int | None = None, objects: Sequence[float] = (),
                         panel_size: float = 2.6) -> Figure:
@@ -312,11 +322,7 @@ def plot_configurations(configs: Mapping[str, tuple[float, float]], *, normalise
             top += 2 * max(objects) + 0.05 * s
         extent[0] = max(extent[0], s * max(f.x_box, math.cos(math.radians(p1))))
         extent[1] = max(extent[1], top)
-    for k, ax in enumerate(axes.flat):
-        if k >= n:
-            ax.set_visible(False)
-        ax.set_xlim(-extent[0] - 0.1, extent[0] + 0.1)
-        ax.set_ylim(-0.15, extent[1] + 0.1)
+    _frame_panels(axes, n, extent)
     return fig
 
 
@@ -429,11 +435,7 @@ def _fingers_figure(items, *, objects: Sequence[float], panel_size: float,
     for ax, (title, d) in zip(axes.flat, items, strict=False):
         draw_configuration(ax, d.phi1, d.phi2, objects=objects)
         ax.set_title(title, fontsize=9)
-    for k, ax in enumerate(axes.flat):
-        if k >= n:
-            ax.set_visible(False)
-        ax.set_xlim(-extent[0] - 0.1, extent[0] + 0.1)
-        ax.set_ylim(-0.15, extent[1] + 0.1)
+    _frame_panels(axes, n, extent)
     return fig
 
 

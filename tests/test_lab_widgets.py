@@ -10,6 +10,8 @@ Needs ``/usr/bin/chromium``: skipped without it, failed when ``CI=true``.
 
 from __future__ import annotations
 
+import contextlib
+
 import lab_server
 import pytest
 
@@ -31,8 +33,10 @@ def lab(tmp_path_factory):
         yield url
 
 
-@pytest.mark.parametrize("notebook", list(EXPLORERS))
-def test_explorer_redraws_when_a_slider_moves(browser, lab, notebook):
+@contextlib.contextmanager
+def _notebook_page(browser, lab, notebook: str):
+    """A desktop page of JupyterLab with ``notebook`` open and all its cells run; on exit,
+    no JavaScript error and no request outside JupyterLab may have happened."""
     context = browser.new_context(viewport={"width": 1280, "height": 900})
     try:
         page = context.new_page()
@@ -40,7 +44,27 @@ def test_explorer_redraws_when_a_slider_moves(browser, lab, notebook):
         errors: list[str] = []
         page.on("pageerror", lambda exc: errors.append(str(exc)))
         lab_server.open_and_run_all(page, lab, notebook, RUN_TIMEOUT_S)
+        yield page
+        assert errors == [], f"{notebook}: JavaScript errors in JupyterLab: {errors}"
+        assert foreign == [], f"{notebook}: JupyterLab tried to reach {foreign}"
+    finally:
+        context.close()
 
+
+def _wait_for_redraw(page, picture, before: str | None, timeout_ms: int,
+                     condition: str = "img.src !== src") -> str | None:
+    """The picture's ``src`` once ``condition`` holds (or the timeout passes)."""
+    try:
+        page.wait_for_function(f"([img, src]) => {condition}",
+                               arg=[picture.element_handle(), before], timeout=timeout_ms)
+    except Exception:  # noqa: BLE001 - the caller asserts on the returned src
+        pass
+    return picture.get_attribute("src")
+
+
+@pytest.mark.parametrize("notebook", list(EXPLORERS))
+def test_explorer_redraws_when_a_slider_moves(browser, lab, notebook):
+    with _notebook_page(browser, lab, notebook) as page:
         explorer = page.locator(f"{lab_server.CURRENT_NOTEBOOK} .jp-OutputArea-output "
                                 ".jupyter-widgets.widget-vbox",
                                 has=page.locator(".widget-slider")).first
@@ -55,31 +79,13 @@ def test_explorer_redraws_when_a_slider_moves(browser, lab, notebook):
             assert lab_server.slider_value(page, explorer, label) != value, (
                 f"{notebook}: dragging {label!r} did not move the slider"
             )
-            try:
-                page.wait_for_function("([img, src]) => img.src !== src",
-                                       arg=[picture.element_handle(), before],
-                                       timeout=REDRAW_TIMEOUT_MS)
-            except Exception:  # noqa: BLE001 - turned into the assertion below
-                pass
-            after = picture.get_attribute("src")
+            after = _wait_for_redraw(page, picture, before, REDRAW_TIMEOUT_MS)
             assert after != before, f"{notebook}: dragging {label!r} did not redraw the picture"
-        assert errors == [], f"{notebook}: JavaScript errors in JupyterLab: {errors}"
-        assert foreign == [], f"{notebook}: JupyterLab tried to reach {foreign}"
-    finally:
-        context.close()
-
 
 
 def test_design_explorer_reoptimises_on_demand(browser, lab):
     """Chapter 13: change the task with a slider, press *Optimise*: the picture is redrawn."""
-    notebook = "13_design.ipynb"
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
-    try:
-        page = context.new_page()
-        foreign = lab_server.record_foreign_requests(page, lab)
-        errors: list[str] = []
-        page.on("pageerror", lambda exc: errors.append(str(exc)))
-        lab_server.open_and_run_all(page, lab, notebook, RUN_TIMEOUT_S)
+    with _notebook_page(browser, lab, "13_design.ipynb") as page:
         button = page.locator(f"{lab_server.CURRENT_NOTEBOOK} .jp-OutputArea-output "
                               "button", has_text="Optimise").first
         button.wait_for(timeout=30_000)
@@ -92,13 +98,6 @@ def test_design_explorer_reoptimises_on_demand(browser, lab):
         lab_server.drag_slider(page, explorer, "μ", -40)
         assert lab_server.slider_value(page, explorer, "μ") != value, "μ did not move"
         button.click()
-        try:
-            page.wait_for_function("([img, src]) => img.src !== src && img.src.length > 1000",
-                                   arg=[picture.element_handle(), before], timeout=120_000)
-        except Exception:  # noqa: BLE001 - turned into the assertion below
-            pass
-        assert picture.get_attribute("src") != before, "Optimise did not redraw the picture"
-        assert errors == [], f"{notebook}: JavaScript errors in JupyterLab: {errors}"
-        assert foreign == [], f"{notebook}: JupyterLab tried to reach {foreign}"
-    finally:
-        context.close()
+        after = _wait_for_redraw(page, picture, before, 120_000,
+                                 "img.src !== src && img.src.length > 1000")
+        assert after != before, "Optimise did not redraw the picture"
