@@ -249,6 +249,21 @@ def wrap_test(q1, cx, cy, r, l, point="tip"):
 
 # -- residuals and Newton -------------------------------------------------------------------
 
+#: Newton gives up on an entry whose residual has not halved in this many iterations: it
+#: circles a fold with no root nearby (converging entries halve it at every iteration)
+STALL_ITERATIONS = 5
+
+
+def _stalled(best, since, fabs, full=True):
+    """Update each entry's best residual ``best`` and the iterations ``since`` it last halved
+    for the new residual sizes ``fabs``; returns ``(best, since, stalled)``. Only iterations
+    that took the ``full`` Newton step count (a clipped step need not halve the residual)."""
+    halved = fabs < 0.5 * best
+    best = np.where(halved, fabs, best)
+    since = np.where(halved, 0, since + full)
+    return best, since, since >= STALL_ITERATIONS
+
+
 def _newton(fun, p, y, extra, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4):
     """Vectorised scalar Newton iteration with a forward-difference slope and backtracking.
 
@@ -262,13 +277,16 @@ def _newton(fun, p, y, extra, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4
     ok = np.zeros(u.shape, dtype=bool)
     live = np.arange(u.size)
     f = fun(u, p, y, extra)
+    best, since = np.full(u.size, np.inf), np.zeros(u.size, dtype=int)
     eps = 1e-7
     for _ in range(maxit):
         conv = np.abs(f) < tol
         ok[live[conv]] = True
-        keep = ~conv & np.isfinite(f)
+        best, since, stalled = _stalled(best, since, np.abs(f))
+        keep = ~conv & np.isfinite(f) & ~stalled
         if not keep.all():
             live, f, p, y, extra = live[keep], f[keep], p.take(keep), y[keep], extra[keep]
+            best, since = best[keep], since[keep]
         if live.size == 0:
             break
         ul = u[live]
@@ -284,7 +302,7 @@ def _newton(fun, p, y, extra, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4
         keep = np.isfinite(step) & ~flat
         if not keep.all():
             live, f, p, y, extra = live[keep], f[keep], p.take(keep), y[keep], extra[keep]
-            ul, step = ul[keep], step[keep]
+            ul, step, best, since = ul[keep], step[keep], best[keep], since[keep]
         if live.size == 0:
             break
         fn = fun(ul + step, p, y, extra)
@@ -420,19 +438,22 @@ def _newton_slope(fun, p, y, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4)
     ok = np.zeros(u.shape, dtype=bool)
     live = np.arange(u.size)
     f, df = fun(u, p, y)
+    best, since = np.full(u.size, np.inf), np.zeros(u.size, dtype=int)
     for _ in range(maxit):
         conv = np.abs(f) < tol
         ok[live[conv]] = True
+        best, since, stalled = _stalled(best, since, np.abs(f))
         with np.errstate(divide="ignore", invalid="ignore"):  # a flat slope: the full step
             step = np.clip(-f / df, -du_max, du_max)
         ul = u[live]
         # at round-off level a steep residual cannot get below tol, but the step vanishes
         flat = (np.abs(step) <= 1e-12 * np.maximum(1.0, np.abs(ul))) & (np.abs(f) < 1e-10)
         ok[live[flat]] = True
-        keep = ~conv & ~flat & np.isfinite(f) & np.isfinite(step)
+        keep = ~conv & ~flat & np.isfinite(f) & np.isfinite(step) & ~stalled
         if not keep.all():
             live, f, p, y, ul, step = live[keep], f[keep], p.take(keep), y[keep], ul[keep], \
                 step[keep]
+            best, since = best[keep], since[keep]
         if live.size == 0:
             break
         fn, dfn = fun(ul + step, p, y)
@@ -730,13 +751,16 @@ def solve_tip_slide(p, y, z0, sigma, eq5="derived", maxit=40, tol=1e-12):
     n = z.shape[0]
     live = np.arange(n)
     ok = np.zeros(n, dtype=bool)
+    best, since = np.full(n, np.inf), np.zeros(n, dtype=int)
+    full = np.ones(n, dtype=bool)  # the last step was not clipped
     for _ in range(maxit):
         pl, yl, sl = p.take(live), y[live], sigma[live]
         f = _tip_slide_residual(pl, yl, z[live], sl, eq5)
         conv = np.all(np.abs(f) < tol, axis=1)
         ok[live[conv]] = True
-        keep = ~conv & np.all(np.isfinite(f), axis=1)
-        live, f = live[keep], f[keep]
+        best, since, stalled = _stalled(best, since, np.abs(f).max(axis=1), full)
+        keep = ~conv & np.all(np.isfinite(f), axis=1) & ~stalled
+        live, f, best, since = live[keep], f[keep], best[keep], since[keep]
         if live.size == 0:
             break
         pl, yl, sl, zl = p.take(live), y[live], sigma[live], z[live]
@@ -747,6 +771,7 @@ def solve_tip_slide(p, y, z0, sigma, eq5="derived", maxit=40, tol=1e-12):
             step = np.full((live.size, 4), np.nan)
             if good.any():
                 step[good] = np.linalg.solve(jac[good], -f[good, :, None])[..., 0]
+        full = np.all(np.abs(step) <= 0.5, axis=1)
         z[live] = zl + np.clip(step, -0.5, 0.5)
     return z, ok
 
