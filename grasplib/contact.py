@@ -27,6 +27,7 @@ import numpy as np
 
 from .codes import Case, Event, labels
 from .geometry import tip_inverse_kinematics, wrap_angle
+from .shapes import Circle, Shape, as_shape
 
 __all__ = [
     "CASES",
@@ -88,17 +89,28 @@ class Params:
     l: np.ndarray
     y0: np.ndarray
     elbow: np.ndarray | None = None
+    #: the object (a :class:`grasplib.shapes.Shape` with per-grasp parameters); default a
+    #: circle of radius ``r``. For other shapes ``r`` is their half-width (a size scale).
+    shape: Shape | None = None
 
     def __post_init__(self) -> None:
         if self.elbow is None:
             self.elbow = np.ones_like(self.xc)
+        if self.shape is None:
+            self.shape = Circle.unchecked(r=self.r)
 
     def take(self, idx) -> Params:
         """The sub-batch ``idx`` (integer indices or a boolean mask)."""
-        return Params(*(getattr(self, name)[idx] for name in _PARAM_FIELDS))
+        return Params(*(getattr(self, name)[idx] for name in _PARAM_FIELDS),
+                      shape=self.shape.take(idx))
+
+    @property
+    def circle(self) -> bool:
+        """True if the object is the paper's circle (the closed-form case solvers apply)."""
+        return type(self.shape) is Circle
 
 
-_PARAM_FIELDS = tuple(f.name for f in fields(Params))
+_PARAM_FIELDS = tuple(f.name for f in fields(Params) if f.name != "shape")
 
 
 @dataclass
@@ -128,6 +140,43 @@ def contact_angle(px, py, cx, cy):
     return np.arctan2(px - cx, cy - py)
 
 
+# -- the object: primitives for any shape (closed forms for the circle) ---------------------
+
+def boundary_param(shape, px, py, cx, cy):
+    """Parameter ``t`` of the boundary point on the ray from the centre through ``P`` (for
+    the circle its contact angle, :func:`contact_angle`)."""
+    if type(shape) is Circle:
+        return contact_angle(px, py, cx, cy)
+    return shape.param_of_point(px, py, cx, cy)
+
+
+def normal_of(shape, t):
+    """Angle of the outward normal at boundary parameter ``t`` (``t`` itself for a circle)."""
+    return t if type(shape) is Circle else shape.normal_angle(t)
+
+
+def normal_at(shape, px, py, cx, cy):
+    """Outward normal angle of the boundary point on the ray from the centre through ``P``."""
+    return normal_of(shape, boundary_param(shape, px, py, cx, cy))
+
+
+def line_contact_param(shape, q):
+    """Boundary parameter where a line of direction ``q``, with the object on its left,
+    touches it (the support point of normal angle ``q``; ``q`` itself for a circle)."""
+    return q if type(shape) is Circle else shape.param_of_normal(q)
+
+
+def _line_offsets(shape, jx, jy, q, cx, cy):
+    """For the line through ``J`` of direction ``q``: the object's clearance from it (on the
+    side of its centre) and the position, along the line from ``J``, of the object's point
+    nearest to it. Any shape (the circle has the closed forms of :func:`link1_margin`)."""
+    c, sn = np.cos(q), np.sin(q)
+    d = -(cx - jx) * sn + (cy - jy) * c  # the centre's signed distance, left positive
+    nu = np.where(d >= 0.0, q, q + np.pi)  # outward normal of the nearest point
+    px, py = shape.point(shape.param_of_normal(nu), cx, cy)
+    return np.abs(d) - shape.support(nu), (px - jx) * c + (py - jy) * sn
+
+
 def at_limit(q1, q2, l, rule="face"):
     """The deflection limit: the finger is pushed against the robot or the other finger.
 
@@ -153,7 +202,14 @@ def limit_margin(q1, q2, rule="face"):
 
 def link1_margin(q1, cx, cy, r, l):
     """Signed clearance of :func:`link1_penetrates` in units of ``l`` (negative: two-point
-    contact; 1 where the foot of the centre lies outside the link)."""
+    contact; 1 where the foot of the object's nearest point lies outside the link). ``r``
+    is the circle's radius or a :class:`~grasplib.shapes.Shape`."""
+    shape = as_shape(r)
+    if type(shape) is not Circle:
+        gap, foot = _line_offsets(shape, 0.0, 0.0, q1, cx, cy)
+        inside = (foot >= 0.0) & (foot <= l)
+        return np.where(inside, (gap + TWO_POINT_TOL * l) / l, 1.0)
+    r = shape.r
     d = -cx * np.sin(q1) + cy * np.cos(q1)
     t = cx * np.cos(q1) + cy * np.sin(q1)
     inside = (t >= 0.0) & (t <= l)
@@ -172,16 +228,30 @@ def link1_penetrates(q1, cx, cy, r, l):
 
 
 def link1_gap(q1, cx, cy, r, l):
-    """Clearance between the circle and the interior of link 1 (``inf`` where the foot of the
-    centre lies outside the link)."""
+    """Clearance between the object and the interior of link 1 (``inf`` where the foot of
+    its nearest point lies outside the link); ``r`` a radius or a shape."""
+    shape = as_shape(r)
+    if type(shape) is not Circle:
+        gap, foot = _line_offsets(shape, 0.0, 0.0, q1, cx, cy)
+        return np.where((foot >= 0.0) & (foot <= l), gap, np.inf)
+    r = shape.r
     d = -cx * np.sin(q1) + cy * np.cos(q1)
     t = cx * np.cos(q1) + cy * np.sin(q1)
     return np.where((t >= 0.0) & (t <= l), np.abs(d) - r, np.inf)
 
 
 def link2_penetrates(q1, q2, cx, cy, r, l):
-    """True where the circle overlaps link 2 away from joint 2 (used during link-1 travel)."""
+    """True where the object overlaps link 2 away from joint 2 (used during link-1 travel);
+    ``r`` a radius or a shape."""
+    shape = as_shape(r)
     j2x, j2y = l * np.cos(q1), l * np.sin(q1)
+    if type(shape) is not Circle:
+        gap, foot = _line_offsets(shape, j2x, j2y, q2, cx, cy)
+        tx, ty = j2x + l * np.cos(q2), j2y + l * np.sin(q2)
+        tip_in = shape.distance(tx, ty, cx, cy) < -TWO_POINT_TOL * l
+        return (((foot > 0.0) & (foot <= l) & (gap < -TWO_POINT_TOL * l))
+                | ((foot > l) & tip_in))
+    r = shape.r
     dx, dy = cx - j2x, cy - j2y
     t = dx * np.cos(q2) + dy * np.sin(q2)
     d = -dx * np.sin(q2) + dy * np.cos(q2)
@@ -190,23 +260,26 @@ def link2_penetrates(q1, q2, cx, cy, r, l):
     return inner | ((t > l) & (tip_d < r - TWO_POINT_TOL * l))
 
 
-def enclosure_angles(q1, tx, ty, cx, cy):
+def enclosure_angles(q1, tx, ty, cx, cy, shape=None):
     """The two contact angles of the enclosure test and its verdict.
 
     The link-1 contact lies at angle ``alpha_1 = q1`` on the circle; the second point (tip) at
     ``alpha_T``, unwrapped counter-clockwise from ``alpha_1``. With the mirrored contacts of the
     other finger the four points span more than 180 degrees iff ``alpha_1 < 90 < alpha_T``.
-    Returns ``(alpha_1, alpha_T, ok)`` (radians).
+    Returns ``(alpha_1, alpha_T, ok)`` (radians). For another ``shape`` the angles are those
+    of the outward normals (``q1`` is the normal at a link-1 contact; the tip is taken to the
+    boundary along the ray from the centre): the same test then says that the contact
+    normals, mirrored, hold the object against every translation.
     """
-    a_t = contact_angle(tx, ty, cx, cy)
+    a_t = contact_angle(tx, ty, cx, cy) if shape is None else normal_at(shape, tx, ty, cx, cy)
     a_t = q1 + np.mod(a_t - q1, 2.0 * np.pi)
     return q1, a_t, (q1 < HALF_PI) & (a_t > HALF_PI)
 
 
-def encloses(q1, tx, ty, cx, cy):
+def encloses(q1, tx, ty, cx, cy, shape=None):
     """Enclosure test at two-point contact (mirror symmetry about the vertical through C),
     see :func:`enclosure_angles`."""
-    return enclosure_angles(q1, tx, ty, cx, cy)[2]
+    return enclosure_angles(q1, tx, ty, cx, cy, shape)[2]
 
 
 def wrap_pose(q1, cx, cy, r, l=1.0):
@@ -216,9 +289,18 @@ def wrap_pose(q1, cx, cy, r, l=1.0):
     tangent line from joint 2 if that tangent is no longer than the link, else with its tip.
     Returns ``(q2, reaches, tangent, tangent_len)``: the absolute angle of link 2 (radians),
     whether link 2 reaches the object at all, whether it stops on the tangent, and the
-    length of that tangent (the contact's distance from joint 2 when it does).
+    length of that tangent (the contact's distance from joint 2 when it does). ``r`` is the
+    circle's radius or a shape.
     """
+    shape = as_shape(r)
     j2x, j2y = l * np.cos(q1), l * np.sin(q1)
+    if type(shape) is not Circle:
+        q_tan, tangent_len, _ = shape.tangent_from(j2x, j2y, cx, cy)
+        q_tip = shape.ring_angle(j2x, j2y, l, cx, cy, -1.0)
+        reach = shape.distance(j2x, j2y, cx, cy) <= l
+        tangent = tangent_len <= l
+        return np.where(tangent, q_tan, q_tip), reach, tangent, tangent_len
+    r = shape.r
     dx, dy = cx - j2x, cy - j2y
     dist = np.hypot(dx, dy)
     beta = np.arctan2(dy, dx)
@@ -244,7 +326,8 @@ def wrap_test(q1, cx, cy, r, l, point="tip"):
     else:
         s = np.where(tangent, tangent_len, l)
         px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
-    return reach & encloses(q1, px, py, cx, cy)
+    shape = as_shape(r)
+    return reach & encloses(q1, px, py, cx, cy, None if type(shape) is Circle else shape)
 
 
 # -- residuals and Newton -------------------------------------------------------------------
@@ -340,16 +423,20 @@ def tip_slide_state(p, y, alpha, sigma, eq5="derived") -> TipSlideState:
     ``sigma``: link angles by inverse kinematics, lever factors and the torque residual whose
     root is a sliding equilibrium (used to follow a sliding tip past a fold)."""
     cy = p.y0 - y
-    px = p.xc + p.r * np.sin(alpha)
-    py = cy - p.r * np.cos(alpha)
+    if p.circle:
+        px = p.xc + p.r * np.sin(alpha)
+        py = cy - p.r * np.cos(alpha)
+    else:
+        px, py = p.shape.point(alpha, p.xc, cy)
+    nu = normal_of(p.shape, alpha)  # the force's direction (alpha itself on a circle)
     rho = np.hypot(px, py)
     q1, q2, reach = tip_inverse_kinematics(px, py, p.l, p.elbow)
     q1, q2 = np.where(reach, q1, np.nan), np.where(reach, q2, np.nan)
     psi = np.arctan2(py, px)
     th1, th2 = q1 - p.phi1, q2 - q1 - p.phi2
-    b2 = -alpha if eq5 == "derived" else alpha
+    b2 = -nu if eq5 == "derived" else nu
     a2 = np.cos(q2 + b2) - sigma * p.mu * np.sin(q2 + b2)
-    a1 = np.cos(psi - alpha) - sigma * p.mu * np.sin(psi - alpha)
+    a1 = np.cos(psi - nu) - sigma * p.mu * np.sin(psi - nu)
     res = (p.k2 * th2 * rho * a1 - p.k1 * th1 * p.l * a2) / (p.k2 * p.l)
     return TipSlideState(px, py, q1, q2, th1, th2, rho, a1, a2, res)
 
@@ -478,11 +565,14 @@ def link2_at_angle(p, y, q1):
     """
     cy = p.y0 - y
     j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
-    dx, dy = p.xc - j2x, cy - j2y
-    dist = np.hypot(dx, dy)
-    with np.errstate(invalid="ignore"):
-        q2 = np.arctan2(dy, dx) - np.arcsin(p.r / dist)
-        s = np.sqrt(dist * dist - p.r * p.r)
+    if p.circle:
+        dx, dy = p.xc - j2x, cy - j2y
+        dist = np.hypot(dx, dy)
+        with np.errstate(invalid="ignore"):
+            q2 = np.arctan2(dy, dx) - np.arcsin(p.r / dist)
+            s = np.sqrt(dist * dist - p.r * p.r)
+    else:
+        q2, s, _ = p.shape.tangent_from(j2x, j2y, p.xc, cy)
     gamma = wrap_angle(q2 - q1)
     th1, th2 = q1 - p.phi1, gamma - p.phi2
     fN = -p.k2 * th2 / s
@@ -497,13 +587,14 @@ def _eval_tip_stick(p, y, aux, opts):
     px = aux["psx"]
     py = aux["psy"] - (y - aux["ys"])
     alpha = aux["alpha_s"]
+    nu = normal_of(p.shape, alpha)  # the normal at the stuck point (alpha on a circle)
     rho = np.hypot(px, py)
     q1, q2, ok = tip_inverse_kinematics(px, py, p.l, p.elbow)
     gamma = q2 - q1
     psi = np.arctan2(py, px)
     th1, th2 = q1 - p.phi1, gamma - p.phi2
-    c2, s2 = np.cos(q2 - alpha), np.sin(q2 - alpha)
-    c1, s1 = np.cos(psi - alpha), np.sin(psi - alpha)
+    c2, s2 = np.cos(q2 - nu), np.sin(q2 - nu)
+    c1, s1 = np.cos(psi - nu), np.sin(psi - nu)
     det = p.l * rho * (s2 * c1 - c2 * s1)
     with np.errstate(divide="ignore", invalid="ignore"):
         fN = (rho * s1 * p.k2 * th2 - p.l * s2 * p.k1 * th1) / det
@@ -514,7 +605,7 @@ def _eval_tip_stick(p, y, aux, opts):
     ok &= np.isfinite(fN) & np.isfinite(fT)
     mu = p.mu * opts.static_friction  # the stuck tip holds up to the static coefficient
     ev = np.zeros(y.shape, dtype=np.int8)
-    two, lim = link1_margin(q1, p.xc, cy, p.r, p.l), limit_margin(q1, q2, opts.limit)
+    two, lim = link1_margin(q1, p.xc, cy, p.shape, p.l), limit_margin(q1, q2, opts.limit)
     ev[s2 < 0.0] = E_TO_L2
     ev[two < 0.0] = E_TWO_POINT
     slip = np.abs(fT) > mu * fN
@@ -531,9 +622,9 @@ def _eval_tip_stick(p, y, aux, opts):
 
 def _tip_slide_events(p, y, q1, q2, alpha, fN, opts):
     """Events of the sliding tip and their clearance (see :class:`Eval`)."""
-    rel = wrap_angle(q2 - alpha)
+    rel = wrap_angle(q2 - normal_of(p.shape, alpha))
     off, back = np.cos(rel), np.sin(rel)
-    two, lim = link1_margin(q1, p.xc, p.y0 - y, p.r, p.l), limit_margin(q1, q2, opts.limit)
+    two, lim = link1_margin(q1, p.xc, p.y0 - y, p.shape, p.l), limit_margin(q1, q2, opts.limit)
     ev = np.zeros(y.shape, dtype=np.int8)
     ev[off < 0.0] = E_SLID_OFF
     ev[back < 0.0] = E_TO_L2
@@ -565,7 +656,9 @@ def _eval_link2(p, y, aux, opts):
     """Link-2 contact. Near joint 2 (``s < 0.05 l``) the unknown is the contact position
     ``s`` with elbow branch ``aux['sigma'] = +-1``; elsewhere it is ``q1`` (``sigma = 0``).
     Each form is regular where the other is singular (``s -> 0``, resp. joint 2 on the line
-    from the base to the object centre)."""
+    from the base to the object centre). Another shape: :func:`_eval_link2_shape`."""
+    if not p.circle:
+        return _eval_link2_shape(p, y, aux, opts)
     sig = aux["sigma"]
     n = y.size
     s, q1, q2 = (np.full(n, np.nan) for _ in range(3))
@@ -588,7 +681,7 @@ def _eval_link2(p, y, aux, opts):
     ok &= np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
     cy = p.y0 - y
     ev = np.zeros(y.shape, dtype=np.int8)
-    two, lim = link1_margin(q1, p.xc, cy, p.r, p.l), limit_margin(q1, q2, opts.limit)
+    two, lim = link1_margin(q1, p.xc, cy, p.shape, p.l), limit_margin(q1, q2, opts.limit)
     ev[s > p.l] = E_TO_TK
     ev[two < 0.0] = E_TWO_POINT
     ev[s < 0.0] = E_TO_J2
@@ -604,24 +697,116 @@ def _eval_link2(p, y, aux, opts):
     return Eval(ok, u, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev, branch, margin)
 
 
-def _eval_joint2(p, y, aux, opts):
+def _link2_shape_state(p, y, z):
+    """Link 2 tangent to a general shape, in the unknowns ``z = (s, q2)``: the contact at
+    distance ``s`` from joint 2 and the link-2 angle. The contact is the support point of
+    normal angle ``q2``, so joint 2 lies at ``T - s u2``; returns ``(res, q1, T)`` with the
+    residuals ``(|J2| - l) / l`` and the joint-1 torque balance times ``s`` (``k2`` units, as
+    in :func:`_link2_state`: smooth through ``s = 0``)."""
+    s, q2 = z.T
     cy = p.y0 - y
-    q1 = _elbow_angle(p, cy, p.r, aux["sigma"])
+    tx, ty = p.shape.point(p.shape.param_of_normal(q2), p.xc, cy)
+    j2x, j2y = tx - s * np.cos(q2), ty - s * np.sin(q2)
+    q1 = np.arctan2(j2y, j2x)
+    gamma = wrap_angle(q2 - q1)
+    th1, th2 = q1 - p.phi1, gamma - p.phi2
+    lever = p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma)
+    res = np.stack([(np.hypot(j2x, j2y) - p.l) / p.l,
+                    (s * p.k1 * th1 - p.k2 * th2 * lever) / p.k2], axis=1)
+    return res, q1, (tx, ty)
+
+
+def _eval_link2_shape(p, y, aux, opts):
+    """Link-2 contact on a general shape: 2-D Newton in ``(s, q2)`` from the last state
+    (``aux['u']`` holds ``s``); regular at joint 2 (``s = 0``) and, unlike the circle's
+    ``q1`` form, needs no second parameterisation."""
+    z0 = np.stack([aux["u"], aux["q2"]], axis=1)
+    z, ok = _newton_system(lambda zz, pp, yy: _link2_shape_state(pp, yy, zz)[0], p, y, z0)
+    s, q2 = z.T
+    _, q1, _ = _link2_shape_state(p, y, z)
+    fN = link2_normal_force(p, q1, q2, s)
+    ok &= np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
+    cy = p.y0 - y
+    ev = np.zeros(y.shape, dtype=np.int8)
+    two, lim = link1_margin(q1, p.xc, cy, p.shape, p.l), limit_margin(q1, q2, opts.limit)
+    ev[s > p.l] = E_TO_TK
+    ev[two < 0.0] = E_TWO_POINT
+    ev[s < 0.0] = E_TO_J2
+    ev[lim < 0.0] = E_LIMIT
+    ev[fN < 0.0] = E_SEPARATE
+    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
+    px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
+    fR = np.abs(fN) * np.hypot(1.0, p.mu)
+    margin = _margin((p.l - s) / p.l, s / p.l, two, lim, fN * p.l / p.k2)
+    return Eval(ok, s, q1, q2, px, py, p.shape.param_of_normal(q2), fN, p.mu * fN, fR, ev,
+                np.ones_like(s), margin)
+
+
+def _newton_system(fun, p, y, z0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7):
+    """Vectorised Newton iteration for a small system ``fun(z, p, y) -> res`` (rows: grasps),
+    with a forward-difference Jacobian, steps clipped to ``dz_max`` and the stall rule of
+    :func:`_newton`. Returns ``(z, ok)``."""
+    z = np.array(z0, dtype=float)
+    n, m = z.shape
+    live = np.arange(n)
+    ok = np.zeros(n, dtype=bool)
+    best, since = np.full(n, np.inf), np.zeros(n, dtype=int)
+    full = np.ones(n, dtype=bool)
+    for _ in range(maxit):
+        pl, yl, zl = p.take(live), y[live], z[live]
+        with np.errstate(all="ignore"):
+            f = fun(zl, pl, yl)
+        conv = np.all(np.abs(f) < tol, axis=1)
+        ok[live[conv]] = True
+        best, since, stalled = _stalled(best, since, np.abs(f).max(axis=1), full)
+        keep = ~conv & np.all(np.isfinite(f), axis=1) & ~stalled
+        live, f, zl, best, since = live[keep], f[keep], zl[keep], best[keep], since[keep]
+        if live.size == 0:
+            break
+        pl, yl = p.take(live), y[live]
+        jac = np.empty((live.size, m, m))
+        with np.errstate(all="ignore"):
+            for k in range(m):
+                zk = zl.copy()
+                zk[:, k] += eps
+                jac[:, :, k] = (fun(zk, pl, yl) - f) / eps
+            det = np.linalg.det(jac)
+            good = np.isfinite(det) & (np.abs(det) > 1e-300)
+            step = np.full((live.size, m), np.nan)
+            if good.any():
+                step[good] = np.linalg.solve(jac[good], -f[good, :, None])[..., 0]
+        full = np.all(np.abs(step) <= dz_max, axis=1)
+        z[live] = zl + np.clip(step, -dz_max, dz_max)
+    return z, ok
+
+
+def _eval_joint2(p, y, aux, opts):
+    """Joint 2 on the object's boundary (branch ``aux['sigma']``), ``theta2 = 0``."""
+    cy = p.y0 - y
+    if p.circle:
+        q1 = _elbow_angle(p, cy, p.r, aux["sigma"])
+    else:
+        q1 = p.shape.ring_angle(0.0, 0.0, p.l, p.xc, cy, aux["sigma"])
     ok = np.isfinite(q1)
     q2 = q1 + p.phi2
     th1 = q1 - p.phi1
     j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
-    alpha = contact_angle(j2x, j2y, p.xc, cy)
+    alpha = boundary_param(p.shape, j2x, j2y, p.xc, cy)
+    nu = normal_of(p.shape, alpha)
     with np.errstate(divide="ignore", invalid="ignore"):
-        fN = -p.k1 * th1 / (p.l * (np.cos(q1 - alpha) - p.mu * np.sin(q1 - alpha)))
+        fN = -p.k1 * th1 / (p.l * (np.cos(q1 - nu) - p.mu * np.sin(q1 - nu)))
     ok &= np.isfinite(fN)
     dx, dy = p.xc - j2x, cy - j2y
     ev = np.zeros(y.shape, dtype=np.int8)
     # a small dead band at the vertex keeps a contact arriving from one link from bouncing
     # straight back onto it (a straight joint, where both tests meet)
     band = 1e-6 * p.l
-    along2 = dx * np.cos(q2) + dy * np.sin(q2)
-    along1 = dx * np.cos(q1) + dy * np.sin(q1)
+    if p.circle:  # where the centre lies along each link from joint 2
+        along2 = dx * np.cos(q2) + dy * np.sin(q2)
+        along1 = dx * np.cos(q1) + dy * np.sin(q1)
+    else:  # the same for the normal at joint 2: (C - J2) . u = |C - J2| sin(q - nu) on a circle
+        dist = np.hypot(dx, dy)
+        along2, along1 = dist * np.sin(q2 - nu), dist * np.sin(q1 - nu)
     ev[along2 > band] = E_TO_L2
     ev[along1 < -band] = E_TO_L1
     lim = limit_margin(q1, q2, opts.limit)
@@ -634,12 +819,18 @@ def _eval_joint2(p, y, aux, opts):
 
 
 def _eval_link1(p, y, aux, opts):
+    """Link 1 tangent to the object (the line from the base), ``theta2 = 0``."""
     cy = p.y0 - y
-    rc = np.hypot(p.xc, cy)
-    delta = np.arctan2(p.xc, cy)
-    ok = rc >= p.r
-    q1 = np.arccos(np.clip(p.r / rc, -1.0, 1.0)) - delta
-    a1 = np.sqrt(np.maximum(rc * rc - p.r * p.r, 0.0))
+    if p.circle:
+        rc = np.hypot(p.xc, cy)
+        delta = np.arctan2(p.xc, cy)
+        ok = rc >= p.r
+        q1 = np.arccos(np.clip(p.r / rc, -1.0, 1.0)) - delta
+        a1 = np.sqrt(np.maximum(rc * rc - p.r * p.r, 0.0))
+        alpha = q1
+    else:
+        q1, a1, alpha = p.shape.tangent_from(0.0, 0.0, p.xc, cy)
+        ok = np.isfinite(q1)
     th1 = q1 - p.phi1
     q2 = q1 + p.phi2
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -650,11 +841,11 @@ def _eval_link1(p, y, aux, opts):
     # the wrap test and link 2 meeting the object are yes/no tests: clearance -1 or 1
     discrete = np.zeros(y.shape, dtype=bool)
     if opts.link1 == "repeat":
-        wrap = wrap_test(q1, p.xc, cy, p.r, p.l, "tip")
+        wrap = wrap_test(q1, p.xc, cy, p.shape, p.l, "tip")
         ev[wrap] = E_WRAP_OK
         discrete |= wrap
     ev[a1 > p.l] = E_TO_L2
-    meets = link2_penetrates(q1, q2, p.xc, cy, p.r, p.l) & (a1 <= p.l)
+    meets = link2_penetrates(q1, q2, p.xc, cy, p.shape, p.l) & (a1 <= p.l)
     ev[meets] = E_TWO_POINT
     discrete |= meets
     lim = limit_margin(q1, q2, opts.limit)
@@ -662,7 +853,7 @@ def _eval_link1(p, y, aux, opts):
     ev[th1 > 0.0] = E_SEPARATE
     px, py = a1 * np.cos(q1), a1 * np.sin(q1)
     margin = _margin(np.where(discrete, -1.0, 1.0), (p.l - a1) / p.l, lim, -th1)
-    return Eval(ok, aux["u"], q1, q2, px, py, q1, fN, p.mu * fN, fR, ev, aux["sigma"],
+    return Eval(ok, aux["u"], q1, q2, px, py, alpha, fN, p.mu * fN, fR, ev, aux["sigma"],
                 margin)
 
 
@@ -693,12 +884,18 @@ def _tip_slide_residual(p, y, z, sigma, eq5="derived"):
     ty = p.l * (np.sin(q1) + np.sin(q2))
     psi = np.arctan2(ty, tx)
     rho = np.hypot(tx, ty)
-    b2 = -al if eq5 == "derived" else al
+    nu = normal_of(p.shape, al)
+    b2 = -nu if eq5 == "derived" else nu
     a2 = np.cos(q2 + b2) - sigma * p.mu * np.sin(q2 + b2)
-    a1 = np.cos(psi - al) - sigma * p.mu * np.sin(psi - al)
+    a1 = np.cos(psi - nu) - sigma * p.mu * np.sin(psi - nu)
+    if p.circle:
+        ex, ey = tx - p.xc - p.r * np.sin(al), ty - cy + p.r * np.cos(al)
+    else:
+        bx, by = p.shape.point(al, p.xc, cy)
+        ex, ey = tx - bx, ty - by
     return np.stack([
-        (tx - p.xc - p.r * np.sin(al)) / p.l,
-        (ty - cy + p.r * np.cos(al)) / p.l,
+        ex / p.l,
+        ey / p.l,
         (p.k2 * th2 + p.l * fn * a2) / p.k2,
         (p.k1 * th1 + rho * fn * a1) / p.k2,
     ], axis=1)
@@ -719,23 +916,30 @@ def _tip_slide_jacobian(p, y, z, sigma, eq5="derived"):
     dtx2, dty2 = -p.l * np.sin(q2), p.l * np.cos(q2)
     dpsi2 = (tx * dty2 - ty * dtx2) / rho2
     drho2 = (tx * dtx2 + ty * dty2) / rho
-    sb = -1.0 if eq5 == "derived" else 1.0  # d(b2)/d(alpha)
-    b2 = sb * al
+    sb = -1.0 if eq5 == "derived" else 1.0  # d(b2)/d(nu)
+    if p.circle:
+        nu, dnu = al, 1.0
+        dpx, dpy = p.r * np.cos(al), p.r * np.sin(al)
+    else:  # the normal turns at the rate d nu / dt (a central difference)
+        nu = p.shape.normal_angle(al)
+        dnu = wrap_angle(p.shape.normal_angle(al + 1e-6) - p.shape.normal_angle(al - 1e-6)) / 2e-6
+        dpx, dpy = p.shape.tangent(al)
+    b2 = sb * nu
     c2, s2 = np.cos(q2 + b2), np.sin(q2 + b2)
     a2 = c2 - sigma * p.mu * s2
     da2 = -s2 - sigma * p.mu * c2  # d a2 / d(q2 + b2)
-    c1, s1 = np.cos(psi - al), np.sin(psi - al)
+    c1, s1 = np.cos(psi - nu), np.sin(psi - nu)
     a1 = c1 - sigma * p.mu * s1
-    da1 = -s1 - sigma * p.mu * c1  # d a1 / d(psi - alpha)
+    da1 = -s1 - sigma * p.mu * c1  # d a1 / d(psi - nu)
     k1, k2, l = p.k1, p.k2, p.l
     zero = np.zeros_like(th1)
     return np.stack([
-        np.stack([-ty / l, dtx2 / l, -p.r * np.cos(al) / l, zero], axis=1),
-        np.stack([tx / l, dty2 / l, -p.r * np.sin(al) / l, zero], axis=1),
-        np.stack([l * fn * da2 / k2, 1.0 + l * fn * da2 / k2, sb * l * fn * da2 / k2,
+        np.stack([-ty / l, dtx2 / l, -dpx / l, zero], axis=1),
+        np.stack([tx / l, dty2 / l, -dpy / l, zero], axis=1),
+        np.stack([l * fn * da2 / k2, 1.0 + l * fn * da2 / k2, sb * l * fn * da2 * dnu / k2,
                   l * a2 / k2], axis=1),
         np.stack([(k1 + rho * fn * da1) / k2, fn * (drho2 * a1 + rho * da1 * dpsi2) / k2,
-                  -rho * fn * da1 / k2, rho * a1 / k2], axis=1),
+                  -rho * fn * da1 * dnu / k2, rho * a1 / k2], axis=1),
     ], axis=1)
 
 
@@ -778,8 +982,9 @@ def solve_tip_slide(p, y, z0, sigma, eq5="derived", maxit=40, tol=1e-12):
 
 def tip_slide_valid(p, alpha, q1, q2, fN):
     """A sliding-tip state is a contact: ``f_N > 0``, link 1 not flat, and the line of link 2
-    outside the circle with the centre on its inner side (``0 <= q2 - alpha < 90 deg``)."""
-    rel = wrap_angle(q2 - alpha)
+    outside the circle with the centre on its inner side (``0 <= q2 - alpha < 90 deg``; on
+    another shape ``alpha`` is the boundary parameter and the normal angle takes its place)."""
+    rel = wrap_angle(q2 - normal_of(p.shape, alpha))
     return np.isfinite(fN) & (fN > 0.0) & (q1 >= 0.0) & (rel >= 0.0) & (rel < HALF_PI)
 
 
@@ -816,6 +1021,8 @@ def two_point_state(p, y, second, q2_prev, sigma=1.0):
     geometry has no solution (contact beyond a link's end, joint 2 inside the circle).
     """
     cy = p.y0 - y
+    if not p.circle:
+        return _two_point_state_shape(p, y, second, q2_prev, sigma)
     rc = np.hypot(p.xc, cy)
     with np.errstate(invalid="ignore"):
         q1 = np.arccos(p.r / rc) - np.arctan2(p.xc, cy)
@@ -846,6 +1053,38 @@ def two_point_state(p, y, second, q2_prev, sigma=1.0):
             a2 = np.cos(q2 - alpha) - sigma * p.mu * np.sin(q2 - alpha)
             fN2 = -p.k2 * th2 / (p.l * a2)
             lever2 = rho * fN2 * (np.cos(psi - alpha) - sigma * p.mu * np.sin(psi - alpha))
+            ok = np.isfinite(q2)
+        fN1 = -(p.k1 * th1 + lever2) / a1
+    ok &= np.isfinite(fN1) & np.isfinite(fN2) & (a1 <= p.l)
+    return q1, q2, fN1, fN2, ok
+
+
+def _two_point_state_shape(p, y, second, q2_prev, sigma):
+    """:func:`two_point_state` for a general shape (tangents and ring points from the
+    shape's primitives, the normal at the tip from its boundary parameter)."""
+    cy = p.y0 - y
+    q1, a1, _ = p.shape.tangent_from(0.0, 0.0, p.xc, cy)
+    th1 = q1 - p.phi1
+    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if second == "link2":
+            q2, s, _ = p.shape.tangent_from(j2x, j2y, p.xc, cy)
+            gamma = wrap_angle(q2 - q1)
+            th2 = gamma - p.phi2
+            fN2 = -p.k2 * th2 / s
+            lever2 = fN2 * (p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma))
+            ok = (s <= p.l) & (s >= 0.0)
+        else:
+            cand = np.stack([p.shape.ring_angle(j2x, j2y, p.l, p.xc, cy, b) for b in (-1.0, 1.0)])
+            pick = np.argmin(np.abs(wrap_angle(cand - q2_prev)), axis=0)
+            q2 = np.where(pick == 0, cand[0], cand[1])
+            tx, ty = j2x + p.l * np.cos(q2), j2y + p.l * np.sin(q2)
+            nu = normal_at(p.shape, tx, ty, p.xc, cy)
+            psi, rho = np.arctan2(ty, tx), np.hypot(tx, ty)
+            th2 = wrap_angle(q2 - q1) - p.phi2
+            a2 = np.cos(q2 - nu) - sigma * p.mu * np.sin(q2 - nu)
+            fN2 = -p.k2 * th2 / (p.l * a2)
+            lever2 = rho * fN2 * (np.cos(psi - nu) - sigma * p.mu * np.sin(psi - nu))
             ok = np.isfinite(q2)
         fN1 = -(p.k1 * th1 + lever2) / a1
     ok &= np.isfinite(fN1) & np.isfinite(fN2) & (a1 <= p.l)

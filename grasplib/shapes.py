@@ -27,7 +27,7 @@ import numpy as np
 
 from ._checks import check_real_array
 
-__all__ = ["Shape", "Circle"]
+__all__ = ["Shape", "Circle", "as_shape"]
 
 
 class Shape:
@@ -42,7 +42,8 @@ class Shape:
     def take(self, idx) -> Shape:
         """The shapes of the sub-batch ``idx`` (integer indices or a boolean mask); scalar
         parameters are kept as they are."""
-        return type(self)(**{k: (v[idx] if np.ndim(v) else v) for k, v in self._params()})
+        return type(self).unchecked(**{k: (v[idx] if np.ndim(v) else v)
+                                       for k, v in self._params()})
 
     def scaled(self, factor) -> Shape:
         """The same shape with every length multiplied by ``factor`` (broadcast)."""
@@ -51,11 +52,20 @@ class Shape:
     def broadcast(self, shape) -> Shape:
         """The shape with every parameter broadcast to the array shape ``shape`` and
         flattened (a batch)."""
-        return type(self)(**{k: np.broadcast_to(np.asarray(v, dtype=float), shape).ravel()
-                             .copy() for k, v in self._params()})
+        return type(self).unchecked(**{k: np.broadcast_to(np.asarray(v, dtype=float), shape)
+                                       .ravel().copy() for k, v in self._params()})
 
     def _params(self):
         return ((k, getattr(self, k)) for k in self.__dataclass_fields__)
+
+    @classmethod
+    def unchecked(cls, **params) -> Shape:
+        """A shape built without validating its parameters (the engine's working copies,
+        which may hold placeholders for grasps that never touch the object)."""
+        obj = object.__new__(cls)
+        for k, v in params.items():
+            object.__setattr__(obj, k, v)
+        return obj
 
     @property
     def half_width(self):
@@ -151,8 +161,13 @@ class Circle(Shape):
     def __post_init__(self) -> None:
         object.__setattr__(self, "r", _positive_array("r (object radius)", self.r))
 
+    def take(self, idx) -> Circle:  # the engine's hot path: no dict of parameters
+        obj = object.__new__(type(self))
+        object.__setattr__(obj, "r", self.r[idx] if np.ndim(self.r) else self.r)
+        return obj
+
     def scaled(self, factor) -> Circle:
-        return Circle(self.r * np.asarray(factor, dtype=float))
+        return type(self).unchecked(r=self.r * np.asarray(factor, dtype=float))
 
     @property
     def half_width(self):
@@ -210,3 +225,11 @@ class Circle(Shape):
         m = (rc * rc + radius * radius - self.r * self.r) / (2.0 * radius * rc)
         with np.errstate(invalid="ignore"):
             return np.arctan2(dy, dx) + branch * np.arccos(m)
+
+
+def as_shape(obj) -> Shape:
+    """``obj`` if it is a :class:`Shape`, else a :class:`Circle` of radius ``obj`` (a float or
+    an array: the meaning of ``r`` everywhere before shapes existed), not validated."""
+    if isinstance(obj, Shape):
+        return obj
+    return Circle.unchecked(r=np.asarray(obj, dtype=float) if np.ndim(obj) else float(obj))

@@ -67,6 +67,7 @@ from .geometry import (
     series_stiffness,
     wrap_angle,
 )
+from .shapes import Circle, Shape
 
 __all__ = [
     "Options",
@@ -461,7 +462,7 @@ class _Engine:
             _, _, tx, ty = forward_kinematics(q1, q2, p.l[tip])
             self._stick(tip, tx, ty)
             # a straight finger bends at joint 2 the way the contact normal turns link 2
-            alpha = self.aux["alpha_s"][tip]
+            alpha = C.normal_of(p.shape.take(tip), self.aux["alpha_s"][tip])
             j2x, j2y = p.l[tip] * np.cos(q1), p.l[tip] * np.sin(q1)
             tau2 = (tx - j2x) * -np.cos(alpha) - (ty - j2y) * np.sin(alpha)
             p.elbow[tip] = np.where((p.phi2[tip] == 0.0) & (tau2 < 0.0), -1.0, 1.0)
@@ -469,7 +470,11 @@ class _Engine:
         if link2.size:
             q1, q2 = p.phi1[link2], p.phi1[link2] + p.phi2[link2]
             cy = p.y0[link2] - self.y[link2]
-            s_rest = ((p.xc[link2] - p.l[link2] * np.cos(q1)) * np.cos(q2)
+            cx = p.xc[link2]
+            if not p.circle:  # the contact point, where the circle has its centre's foot
+                sh = p.shape.take(link2)
+                cx, cy = sh.point(sh.param_of_normal(q2), cx, cy)
+            s_rest = ((cx - p.l[link2] * np.cos(q1)) * np.cos(q2)
                       + (cy - p.l[link2] * np.sin(q1)) * np.sin(q2))
             self._enter_link2(link2, q1, s_rest)
         j2 = idx[kind == K_JOINT2]
@@ -502,7 +507,7 @@ class _Engine:
             passed = np.ones(idx.size, dtype=bool)
         else:
             point = "contact" if opts.link1 == "contact_point" else "tip"
-            passed = C.wrap_test(ev.q1, p.xc, cy, p.r, p.l, point)
+            passed = C.wrap_test(ev.q1, p.xc, cy, p.shape, p.l, point)
         self._finish(idx[passed], O_LINK1_WRAP)
         rest = idx[~passed]
         if opts.link1 == "repeat":
@@ -600,7 +605,8 @@ class _Engine:
         self._enter_joint2(idx, ev.q1)
 
     def _on_to_tip_slide(self, idx, y, ev, case, cy):
-        z = self._z(idx, ev.q1, ev.q2, ev.q2, ev.fN)
+        at = C.line_contact_param(self.p.shape.take(idx), ev.q2)  # link 2 tangent at the tip
+        z = self._z(idx, ev.q1, ev.q2, at, ev.fN)
         self._to_tip_slide(idx, z, np.ones(idx.size))
 
     def _on_to_link1(self, idx, y, ev, case, cy):
@@ -660,7 +666,8 @@ class _Engine:
         self.case[idx] = C.TS
         self.aux["psx"][idx], self.aux["psy"][idx] = tx, ty
         self.aux["ys"][idx] = self.y[idx]
-        self.aux["alpha_s"][idx] = C.contact_angle(tx, ty, p.xc[idx], p.y0[idx] - self.y[idx])
+        self.aux["alpha_s"][idx] = C.boundary_param(p.shape.take(idx), tx, ty, p.xc[idx],
+                                                    p.y0[idx] - self.y[idx])
 
     def _two_point(self, idx, q1, q2, px, py, cy, on_link2, alpha1=None):
         """Two-point contact ends the travel: enveloping or not (``Options.enclosure``).
@@ -675,7 +682,8 @@ class _Engine:
         if self.opts.enclosure == "none":
             ok = np.ones(idx.size, dtype=bool)
         else:
-            ok = C.encloses(q1 if alpha1 is None else alpha1, tx, ty, self.p.xc[idx], cy)
+            shape = None if self.p.circle else self.p.shape.take(idx)
+            ok = C.encloses(q1 if alpha1 is None else alpha1, tx, ty, self.p.xc[idx], cy, shape)
         self._finish(idx[ok], O_ENVELOPING)
         self._finish(idx[~ok], O_NOT_ENVELOPING)
 
@@ -717,15 +725,21 @@ class _Engine:
         cy = p.y0 - y
         q1, q2 = p.phi1, p.phi1 + p.phi2
         j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
-        overlap = (_seg_dist(p.xc, cy, 0 * j2x, 0 * j2y, j2x, j2y) < p.r - 1e-9 * p.l) | (
-            _seg_dist(p.xc, cy, j2x, j2y, j2x + p.l * np.cos(q2), j2y + p.l * np.sin(q2))
-            < p.r - 1e-9 * p.l
-        )
+        if p.circle:
+            overlap = (_seg_dist(p.xc, cy, 0 * j2x, 0 * j2y, j2x, j2y) < p.r - 1e-9 * p.l) | (
+                _seg_dist(p.xc, cy, j2x, j2y, j2x + p.l * np.cos(q2), j2y + p.l * np.sin(q2))
+                < p.r - 1e-9 * p.l
+            )
+        else:
+            overlap = ((C.link1_gap(q1, p.xc, cy, p.shape, p.l) < -1e-9 * p.l)
+                       | C.link2_penetrates(q1, q2, p.xc, cy, p.shape, p.l)
+                       | (p.shape.distance(j2x, j2y, p.xc, cy) < -1e-9 * p.l))
         self._finish(idx[overlap], O_OUTSIDE)
         rest = idx[~overlap]
         if rest.size:
             pr = self.p.take(rest)
-            ynew, kind = first_contact(pr.phi1, pr.phi2, pr.r, pr.xc, pr.l,
+            ynew, kind = first_contact(pr.phi1, pr.phi2, pr.r if pr.circle else pr.shape,
+                                       pr.xc, pr.l,
                                        below=pr.y0 - y[~overlap])
             y_at = np.where(np.isfinite(ynew), pr.y0 - ynew, y[~overlap])
             self.q1[rest], self.q2[rest] = pr.phi1, pr.phi1 + pr.phi2
@@ -744,7 +758,7 @@ class _Engine:
             p = self.p.take(sel)
             y = self.y[sel]
             ev = C.evaluate(int(case), p, y, self._aux(sel), self.opts)
-            gap = C.link1_gap(ev.q1, p.xc, p.y0 - y, p.r, p.l)
+            gap = C.link1_gap(ev.q1, p.xc, p.y0 - y, p.shape, p.l)
             touching = ev.ok & (gap < 1e-4 * p.l) & (case != C.L1)
             if touching.any():
                 ev.event[:] = C.E_TWO_POINT
@@ -821,11 +835,12 @@ class _Engine:
         k1, k2, l = p.k1[:, None], p.k2[:, None], p.l[:, None]
         with np.errstate(invalid="ignore", divide="ignore"):
             fn = -(k1 * th1 * rho * a1 + k2 * th2 * l * a2) / ((rho * a1) ** 2 + (l * a2) ** 2)
-        rel = wrap_angle(q2 - a)
+        column = p.shape.take(np.s_[:, None])
+        rel = wrap_angle(q2 - C.normal_of(column, a))
         cy = (p.y0 - y)[:, None]
         kind, first = _first_hit([
             (np.sign(res) == -np.sign(res0)[:, None]) & (fn > 0.0),   # a new equilibrium
-            C.link1_penetrates(q1, p.xc[:, None], cy, p.r[:, None], l),  # two-point contact
+            C.link1_penetrates(q1, p.xc[:, None], cy, column, l),  # two-point contact
             np.sin(rel) < 0.0,                                   # link 2 tangent at the tip
             np.cos(rel) < 0.0,                                   # slid off the tip
             C.at_limit(q1, q2, l, self.opts.limit),              # the deflection limit
@@ -843,7 +858,7 @@ class _Engine:
         cy = p.y0 - y
         self._restart(idx, y)
         self.q1[idx], self.q2[idx] = qf, q2f
-        self.alpha[idx] = q2f
+        self.alpha[idx] = C.line_contact_param(p.shape, q2f)
         self._finish(idx[kind < 0], O_SOLVER_FAILURE)
         self._finish(idx[kind == 5], O_LIMIT)
         wedge = kind == 2
@@ -852,7 +867,8 @@ class _Engine:
             j2x, j2y = p.l[wedge] * np.cos(qf[wedge]), p.l[wedge] * np.sin(qf[wedge])
             self._two_point(idx[wedge], qf[wedge], q2f[wedge], j2x, j2y, cy[wedge],
                             on_link2=np.zeros(wedge.sum(), dtype=bool),
-                            alpha1=C.contact_angle(j2x, j2y, p.xc[wedge], cy[wedge]))
+                            alpha1=C.normal_at(p.shape.take(wedge), j2x, j2y, p.xc[wedge],
+                                               cy[wedge]))
         eq = kind == 0
         self._enter_link2(idx[eq], qf[eq], sf[eq])
         two = kind == 1
@@ -864,8 +880,10 @@ class _Engine:
         self._enter_joint2(idx[j2], qf[j2])
         tk = kind == 4
         if tk.any():
-            fn = C.link2_normal_force(p.take(tk), qf[tk], q2f[tk], sf[tk])
-            self._to_tip_slide(idx[tk], self._z(idx[tk], qf[tk], q2f[tk], q2f[tk], fn),
+            pt = p.take(tk)
+            fn = C.link2_normal_force(pt, qf[tk], q2f[tk], sf[tk])
+            at = C.line_contact_param(pt.shape, q2f[tk])
+            self._to_tip_slide(idx[tk], self._z(idx[tk], qf[tk], q2f[tk], at, fn),
                                np.ones(tk.sum()))
 
     def _scan_link2_turn(self, p, y, q0, q2_now, span=0.5 * np.pi, n=900):
@@ -888,7 +906,7 @@ class _Engine:
         pg = p.take(np.repeat(np.arange(m), n))
         s, q2, res = (a.reshape(m, n) for a in C.link2_at_angle(pg, np.repeat(y, n), q.ravel()))
         cy = (p.y0 - y)[:, None]
-        gap = C.link1_gap(q, p.xc[:, None], cy, p.r[:, None], p.l[:, None])
+        gap = C.link1_gap(q, p.xc[:, None], cy, p.shape.take(np.s_[:, None]), p.l[:, None])
         kind, first = _first_hit([
             np.sign(res) == -sgn[:, None],           # a new equilibrium
             gap <= 0.0,                               # link 1 meets the object
@@ -906,7 +924,7 @@ class _Engine:
     # -- the loop --------------------------------------------------------------------------
     def run(self):
         p = self.p
-        y0, kind = first_contact(p.phi1, p.phi2, p.r, p.xc, p.l)
+        y0, kind = first_contact(p.phi1, p.phi2, p.r if p.circle else p.shape, p.xc, p.l)
         p.y0 = np.where(np.isfinite(y0), y0, 0.0)
         self.first[:] = kind
         tol = self.opts.event_tol * p.l
@@ -1155,24 +1173,34 @@ def simulate_batch(phi1, phi2, k_ratio, mu, r, x_c, *, length=1.0, k1=None,
 
     All arguments broadcast to one shape and are flattened. Angles in degrees; ``r`` and
     ``x_c`` in the unit of ``length``; ``k1`` the absolute base stiffness (any unit; default
-    ``k_ratio`` with ``k2 = 1``). Returns a :class:`BatchResult` in flattened order.
+    ``k_ratio`` with ``k2 = 1``). ``r`` is the circle's radius or a
+    :class:`grasplib.shapes.Shape` (its parameters broadcast with the other arguments).
+    Returns a :class:`BatchResult` in flattened order.
     """
     opts = check_instance("options", options, Options, allow_none=True) or Options()
+    shape = r if isinstance(r, Shape) and type(r) is not Circle else None
+    sizes = {} if shape is None else dict(shape._params())
+    if isinstance(r, Shape):
+        r = r.r if shape is None else shape.half_width
     named = {"phi1": (phi1, 0.0, 90.0), "phi2": (phi2, 0.0, 90.0),
              "k_ratio": (k_ratio, *K_RATIO_RANGE), "mu": (mu, 0.0, MU_MAX),
              "r": (r, 0.0, np.inf), "x_c": (x_c, 0.0, np.inf), "length": (length, *LENGTH_RANGE),
              **({} if k1 is None else {"k1": (k1, *K1_RANGE)})}
     checked = {k: check_array_range(k, v, lo, hi, open_lo=k == "r") for k, (v, lo, hi)
                in named.items()}
-    phi1, phi2, k_ratio, mu, r, x_c, length, *_ = (
-        a.ravel().copy() for a in broadcast_named(**checked))
+    flat = [a.ravel().copy() for a in broadcast_named(
+        **checked, **{f"shape {k}": np.asarray(v, dtype=float) for k, v in sizes.items()})]
+    phi1, phi2, k_ratio, mu, r, x_c, length = flat[:7]
     check_array_range("r / length", r / length, 0.0, R_OVER_L_MAX, open_lo=True)
     check_array_range("x_c / length", x_c / length, 0.0, R_OVER_L_MAX)
+    if shape is not None:  # the same shape, per grasp, in units of the link length
+        shape = type(shape).unchecked(**dict(zip(sizes, flat[len(flat) - len(sizes):],
+                                                 strict=True))).scaled(1.0 / length)
     # the engine works in units of the link length and of k2: every reported quantity is
     # normalised by them, so the magnitude of the stiffnesses cannot change a result
     ones = np.ones_like(phi1)
     p = C.Params(np.radians(phi1), np.radians(phi2), k_ratio, ones,
-                 mu, r / length, x_c / length, ones, np.zeros_like(phi1))
+                 mu, r / length, x_c / length, ones, np.zeros_like(phi1), shape=shape)
     eng = _Engine(p, opts, record)
     eng.run()
     return eng.result()

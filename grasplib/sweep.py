@@ -250,7 +250,7 @@ DATA_DIR = _PACKAGE_DIR.parent / "data"
 CHUNK_GRASPS = 65_000
 #: Caches shipped inside an installed package (``grasplib/data/`` in the wheel; read only).
 SHIPPED_DATA_DIR = _PACKAGE_DIR / "data"
-_SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "contact.py", "simulate.py")
+_SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "shapes.py", "contact.py", "simulate.py")
 _CODE_FILL = -1
 _PER_X = ("outcome", "first_contact", "max_force", "max_force_free")
 _PER_CONFIG = ("x_c_max", "mean_force", "mean_force_free", "n_success", "n_solver_failures",

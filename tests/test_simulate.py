@@ -309,3 +309,30 @@ def test_event_clearance_has_the_sign_of_the_event(monkeypatch):
             bad.append((case, event[wrong][:5], margin[wrong][:5]))
     assert cases >= {0, 1, 2, 3, 4}, cases
     assert not bad, bad
+
+
+def test_general_shape_path_reproduces_the_circle(monkeypatch):
+    """Every case solver for a general shape (2-D link-2 Newton, tangents and ring points
+    from the shape's primitives, normals from its parameter) run on a circle gives the
+    closed-form circle's outcomes and forces on a random sample of grasps."""
+    import sys
+
+    from grasplib.shapes import Circle
+
+    sim = sys.modules["grasplib.simulate"]
+    generic = type("GenericCircle", (Circle,), {})  # not the Circle: the general-shape path
+    first = sim.first_contact
+    monkeypatch.setattr(sim, "first_contact", lambda p1, p2, r, *a, **k: first(
+        p1, p2, getattr(r, "r", r), *a, **k))
+    rng = np.random.default_rng(7)
+    n = 2500
+    args = (rng.uniform(0, 90, n), rng.uniform(0, 90, n), rng.choice([0.1, 1.0, 10.0], n), MU)
+    r, x = rng.choice([0.1, 0.5, 0.9], n), rng.uniform(0, 1.8, n)
+    closed = simulate_batch(*args, r, x)
+    general = simulate_batch(*args, generic(r), x)
+    assert np.array_equal(closed.outcome, general.outcome)
+    fin = np.isfinite(closed.max_force)
+    np.testing.assert_array_equal(fin, np.isfinite(general.max_force))
+    np.testing.assert_allclose(general.max_force[fin], closed.max_force[fin], rtol=2e-3,
+                               atol=1e-9)
+    assert np.median(np.abs(general.max_force[fin] - closed.max_force[fin])) < 1e-8
