@@ -249,7 +249,7 @@ class Grasp:
     """Result of :func:`simulate` for one object position."""
 
     finger: Finger
-    r: float
+    r: float | Shape  #: the object: a circle's radius, or a shape
     x_c: float
     outcome: str
     first_contact: str
@@ -1206,15 +1206,16 @@ def simulate_batch(phi1, phi2, k_ratio, mu, r, x_c, *, length=1.0, k1=None,
     return eng.result()
 
 
-def simulate(finger: Finger, r: float, x_c: float, options: Options | None = None) -> Grasp:
+def simulate(finger: Finger, r: float | Shape, x_c: float,
+             options: Options | None = None) -> Grasp:
     """Simulate one grasp: the robot advances until the grasp succeeds or fails.
 
     Parameters
     ----------
     finger : Finger
         The finger design (its ``length`` sets the unit of ``r`` and ``x_c``).
-    r : float
-        Object radius (> 0).
+    r : float or Shape
+        Object radius (> 0), or the object (a :class:`grasplib.shapes.Shape`).
     x_c : float
         Lateral offset of the object centre from the grasper centreline (>= 0, towards the
         simulated finger).
@@ -1228,7 +1229,10 @@ def simulate(finger: Finger, r: float, x_c: float, options: Options | None = Non
     """
     check_instance("finger", finger, Finger)
     opts = check_instance("options", options, Options, allow_none=True) or Options()
-    r = check_positive("r (object radius)", r)
+    if type(r) is Circle:  # a circle is its radius
+        r = r.r
+    if not isinstance(r, Shape):
+        r = check_positive("r (object radius)", r)
     x_c = check_positive("x_c", x_c, allow_zero=True)
     k1 = None if finger.k1 is None else finger.k1
     res = simulate_batch(finger.phi1, finger.phi2, finger.k_ratio, finger.mu, r, x_c,
@@ -1293,11 +1297,16 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
         raise ValueError(f"grasp must end in two-point contact, its outcome is {grasp.outcome!r}")
     f = grasp.finger
     h = grasp.history
-    r, xc = grasp.r / f.length, grasp.x_c / f.length
+    # the object in units of l, one copy per sample (a circle is its radius)
+    shape = grasp.r.scaled(1.0 / f.length).broadcast((n,)) if isinstance(grasp.r, Shape) else None
+    r = grasp.r / f.length if shape is None else shape.half_width
+    xc = grasp.x_c / f.length
     y0 = h.center_y[-1] + h.y[-1]
     k1, k2 = f.k_ratio, 1.0
     p = C.Params(*(np.full(n, v, dtype=float) for v in (
-        np.radians(f.phi1), np.radians(f.phi2), k1, k2, f.mu, r, xc, 1.0, y0)))
+        np.radians(f.phi1), np.radians(f.phi2), k1, k2, f.mu, 0.0, xc, 1.0, y0)), shape=shape)
+    p.r = np.broadcast_to(r, (n,)).astype(float)
+    obj = p.shape = shape if shape is not None else Circle.unchecked(r=p.r)
     y = h.y[-1] + np.linspace(0.0, distance, n)
     cy = y0 - y
     # link 1 alone, link 2 at its rest angle
@@ -1306,7 +1315,7 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
     q1, q2, fn1 = ev.q1, ev.q2, ev.fN
     fn2 = np.zeros(n)
     ok = ev.ok & ~(ev.event == C.E_TO_L2)
-    touch = C.link2_penetrates(q1, q2, xc, cy, r, 1.0)
+    touch = C.link2_penetrates(q1, q2, xc, cy, obj, 1.0)
     j2x, j2y = np.cos(q1), np.sin(q1)
     foot = (xc - j2x) * np.cos(q2) + (cy - j2y) * np.sin(q2)
     for second, where in (("link2", touch & (foot < 1.0)), ("tip", touch & (foot >= 1.0))):
@@ -1315,7 +1324,7 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
             q2[where], fn1[where], fn2[where] = b, c, d
             ok[where] &= e & (d >= -1e-12)
     _, _, tx, ty = forward_kinematics(q1, q2)
-    enclosed = C.encloses(q1, tx, ty, xc, cy)
+    enclosed = C.encloses(q1, tx, ty, xc, cy, None if p.circle else obj)
     stops = [("geometry", ~ok), ("link1_lifts", fn1 < -1e-12),
              ("deflection_limit", q1 < 0.0), ("enclosure_lost", ~enclosed)]
     end, ended_by = n, "distance"

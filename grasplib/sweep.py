@@ -35,6 +35,7 @@ from ._checks import (
     check_positive,
 )
 from .geometry import CONTACT_KINDS, Finger, n_offsets, offset_axis
+from .shapes import Circle, Shape
 from .simulate import O_SOLVER_FAILURE, OUTCOMES, SUCCESS_OUTCOMES, Options, simulate_batch
 
 __all__ = [
@@ -102,7 +103,7 @@ class GraspRange:
     """
 
     finger: Finger
-    r: float
+    r: float | Shape  #: the object: a circle's radius, or a shape
     normalise: str
     x_c: np.ndarray
     success: np.ndarray
@@ -115,7 +116,7 @@ class GraspRange:
     mean_force_free: float = float("nan")
 
 
-def grasp_range(finger: Finger, r: float, dx: float = 0.01, normalise: str = "l",
+def grasp_range(finger: Finger, r: float | Shape, dx: float = 0.01, normalise: str = "l",
                 options: Options | None = None, rule: str = "largest") -> GraspRange:
     """Simulate grasps across object offsets and return the paper's range and force measures.
 
@@ -123,8 +124,9 @@ def grasp_range(finger: Finger, r: float, dx: float = 0.01, normalise: str = "l"
     ----------
     finger : Finger
         The design; ``r`` is in the unit of ``finger.length``.
-    r : float
-        Object radius.
+    r : float or Shape
+        Object radius, or the object (a :class:`grasplib.shapes.Shape`, e.g. an ellipse).
+        Offsets run to ``x_box`` plus the object's half-width.
     dx : float
         Step of ``x_c`` in units of the normalising length (0.01 in the paper).
     normalise : {'l', 'x_box'}
@@ -145,7 +147,8 @@ def grasp_range(finger: Finger, r: float, dx: float = 0.01, normalise: str = "l"
         :data:`MAX_GRASPS`.
     """
     check_instance("finger", finger, Finger)
-    r = check_positive("r (object radius)", r)
+    if not isinstance(r, Shape):
+        r = check_positive("r (object radius)", r)
     dx = check_positive("dx", dx, hi=1.0)
     return batch_ranges([finger], [r], dx=dx, normalise=normalise, options=options,
                         rule=rule)[0]
@@ -165,8 +168,9 @@ def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float
     ----------
     fingers : sequence of Finger
         The designs (their ``length`` sets the unit of ``radii``).
-    radii : sequence of float
-        Object radius of each cell, in the unit of its finger's ``length``.
+    radii : sequence of float or of Shape
+        Object radius of each cell, in the unit of its finger's ``length``; or its object
+        (all cells then hold shapes of one class, e.g. ellipses of several sizes).
     dx : float
         Offset step in units of the normalising length.
     normalise : {'l', 'x_box'}
@@ -189,27 +193,37 @@ def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float
     check_choice("normalise", normalise, _NORMALISE)
     check_choice("rule", rule, _RULES)
     check_instance("options", options, Options, allow_none=True)
+    radii = [r.r if type(r) is Circle else r for r in radii]  # a circle is its radius
+    family = _shape_family(radii)
     for i, (f, r) in enumerate(zip(fingers, radii, strict=True)):
         check_instance(f"fingers[{i}]", f, Finger)
-        check_positive(f"radii[{i}] (object radius)", r, hi=R_OVER_L_MAX * f.length)
-    n_total = sum(_n_estimate(f, r, f.length if normalise == "l" else f.x_box, dx)
-                  for f, r in zip(fingers, radii, strict=True))
+        for what, size in ((("half-width", r.half_width), ("half-height", r.half_height))
+                           if family else (("object radius", r),)):
+            check_positive(f"radii[{i}] ({what})", size, hi=R_OVER_L_MAX * f.length)
+    half = [r.half_width if family else r for r in radii]
+    n_total = sum(_n_estimate(f, w, f.length if normalise == "l" else f.x_box, dx)
+                  for f, w in zip(fingers, half, strict=True))
     check_count("the number of grasps (offsets 0, dx, ... <= x_box + r)", n_total, MAX_GRASPS,
                 "use a larger dx")
     cols: dict[str, list[np.ndarray]] = {k: [] for k in ("p1", "p2", "k", "mu", "r", "x", "ln")}
     offsets, units = [], []
-    for f, r in zip(fingers, radii, strict=True):
+    sizes: dict[str, list[np.ndarray]] = {k: [] for k in (family.__dataclass_fields__
+                                                          if family else ())}
+    for f, r, w in zip(fingers, radii, half, strict=True):
         unit = f.length if normalise == "l" else f.x_box
-        n = _n_positions(f, r, unit, dx)
+        n = _n_positions(f, w, unit, dx)
         xn = offset_axis(n, dx)
         offsets.append(xn)
         units.append(unit)
         for key, val in (("p1", f.phi1), ("p2", f.phi2), ("k", f.k_ratio), ("mu", f.mu),
-                         ("r", r), ("ln", f.length)):
+                         ("r", w), ("ln", f.length)):
             cols[key].append(np.full(n, float(val)))
+        for key in sizes:
+            sizes[key].append(np.full(n, float(getattr(r, key))))
         cols["x"].append(xn * unit)
     flat = {k: np.concatenate(v) for k, v in cols.items()}
-    res = simulate_batch(flat["p1"], flat["p2"], flat["k"], flat["mu"], flat["r"], flat["x"],
+    obj = family(**{k: np.concatenate(v) for k, v in sizes.items()}) if family else flat["r"]
+    res = simulate_batch(flat["p1"], flat["p2"], flat["k"], flat["mu"], obj, flat["x"],
                          length=flat["ln"], options=options)
     out, start = [], 0
     names, kinds = np.array(OUTCOMES, dtype=object), np.array(CONTACT_KINDS, dtype=object)
@@ -220,7 +234,8 @@ def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float
         free = res.max_force_free[sl] * unit / f.length
         x_max, mean = range_measures(xn, res.success[sl], force, rule)
         mean_free = range_measures(xn, res.success[sl], free, rule)[1]
-        out.append(GraspRange(finger=f, r=float(r), normalise=normalise, x_c=xn,
+        out.append(GraspRange(finger=f, r=r if family else float(r), normalise=normalise,
+                              x_c=xn,
                               success=res.success[sl], max_force=force,
                               outcome=names[res.outcome[sl]],
                               first_contact=kinds[res.first_contact[sl]],
@@ -399,6 +414,18 @@ def _finger(kind: str, phi1: float, second: float, k_ratio: float, mu: float) ->
 def _unit(kind: str, finger: Finger) -> float:
     """Normalising length ``L`` in the finger's unit (``l`` or ``x_box``)."""
     return finger.length if kind == "length" else finger.x_box
+
+
+def _shape_family(radii) -> type | None:
+    """The shape class of ``radii`` if they are shapes (one class for all), else None (all
+    radii, or circles, which count as their radii)."""
+    kinds = {type(r) for r in radii if isinstance(r, Shape) and type(r) is not Circle}
+    if not kinds:
+        return None
+    if len(kinds) > 1 or len(kinds) < len({type(r) for r in radii}):
+        raise TypeError("radii must be all numbers (circles) or all shapes of one class, got "
+                        + ", ".join(sorted({type(r).__name__ for r in radii})))
+    return kinds.pop()
 
 
 def _n_positions(finger: Finger, r_abs: float, unit: float, dx: float) -> int:
