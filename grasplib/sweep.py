@@ -1291,5 +1291,5 @@ _NOT_HASHED = ("grasp_range", "batch_ranges", "GraspRange", "Sweep", "StaleSweep
                "_expected_layout", "_check_layout", "_check_values", "_validate", "_fix_hint",
                "read_sweep", "_Progress", "_watch_parent", "_is_alive", "_worker_init",
                "_read_chunk", "_run_chunks", "_chunk_file", "_executor_name", "_count_grasps",
-               "_phi1_blocks",
+               "_phi1_blocks", "_shape_family",
                "load_sweep", "stale_inputs", "_expected_inputs", "sweep_length", "sweep_width")
