@@ -33,6 +33,7 @@ from ._checks import (
     valid_aspects,
 )
 from .codes import ContactKind, labels
+from .shapes import Circle, Shape
 
 __all__ = [
     "Finger",
@@ -251,37 +252,75 @@ class Finger:
 
 
 def _segment_candidates(ax, ay, q, xc, r, l):
-    """Highest centre heights at which a circle on the line ``x = xc`` is tangent to the interior
-    of the segment from ``A`` along angle ``q``; inner side (centre on the side of the inner
-    normal) and outer side. Returns ``(y_inner, y_outer)``, ``-inf`` where not tangent inside
-    the segment."""
+    """Highest centre heights at which the object on the line ``x = xc`` is tangent to the
+    interior of the segment from ``A`` along angle ``q``; inner side (centre on the side of the
+    inner normal) and outer side. Returns ``(y_inner, y_outer)``, ``-inf`` where not tangent
+    inside the segment.
+
+    ``r`` is a radius (a circle) or a :class:`~grasplib.shapes.Shape`. The object touches the
+    line from the inner side with its support point of outward normal angle ``q`` (the normal
+    points at the link) and from the outer side with that of ``q + pi``; the centre's signed
+    distance from the line is then ``+support(q)`` or ``-support(q + pi)``, and the touching
+    point (for a circle: the foot of the centre) must lie within the segment."""
     c, s = np.cos(q), np.sin(q)
     out = []
     for side in (1.0, -1.0):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            y = ay + (side * r + (xc - ax) * s) / c
-        foot = (xc - ax) * c + (y - ay) * s
+        if isinstance(r, Shape):
+            nu = q if side > 0 else q + np.pi
+            h = r.support(nu)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                y = ay + (side * h + (xc - ax) * s) / c
+            px, py = r.point(r.param_of_normal(nu), xc, y)
+            with np.errstate(invalid="ignore"):
+                foot = (px - ax) * c + (py - ay) * s
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                y = ay + (side * r + (xc - ax) * s) / c
+            foot = (xc - ax) * c + (y - ay) * s
         valid = (np.abs(c) > 1e-12) & (foot >= 0.0) & (foot <= l) & np.isfinite(y)
         out.append(np.where(valid, y, -np.inf))
     return out
 
 
 def _vertex_candidate(px, py, xc, r):
+    """Centre height at which the object descending along ``x = xc`` touches the point ``P``
+    (``-inf`` where it passes beside it); ``r`` a radius or a shape."""
+    if isinstance(r, Shape):
+        with np.errstate(invalid="ignore"):
+            return r.drop_height(px, py, xc)
     dx = xc - px
     with np.errstate(invalid="ignore"):
         y = py + np.sqrt(r * r - dx * dx)
     return np.where(np.abs(dx) <= r, y, -np.inf)
 
 
+def _presses_inner_face(shape, q, vx, vy, xc, y0):
+    """Whether the object (centre ``(xc, y0)``), touching the vertex ``V`` of a link of angle
+    ``q``, presses the link's inner face there: its outward normal at ``V`` is within 90
+    degrees of ``q`` (the normal of an inner-side contact with the link). The boundary points
+    with such normals form the open arc between the extreme points along the link direction
+    (normals ``q -+ pi/2``), which the chord between them cuts off: ``V`` must lie strictly on
+    the arc's side of it. For a circle the chord is the diameter parallel to the link, and the
+    test is "the centre lies on the inner side of the link"."""
+    ex0, ey0 = shape.point(shape.param_of_normal(q - 0.5 * np.pi), xc, y0)
+    ex1, ey1 = shape.point(shape.param_of_normal(q + 0.5 * np.pi), xc, y0)
+    with np.errstate(invalid="ignore"):
+        return (ex1 - ex0) * (vy - ey0) - (ey1 - ey0) * (vx - ex0) < 0.0
+
+
 def first_contact(phi1, phi2, r, xc, l=1.0, below=np.inf):
-    """Where a circle descending along ``x = xc`` first meets the rest finger.
+    """Where an object descending along ``x = xc`` first meets the rest finger.
 
     Parameters
     ----------
     phi1, phi2 : array_like
         Rest angles in radians.
-    r, xc : array_like
-        Object radius and lateral offset of its centre (same unit as ``l``).
+    r : array_like or Shape
+        Object radius (a circle), or a :class:`~grasplib.shapes.Shape` whose parameters
+        broadcast with the other arguments. A :class:`~grasplib.shapes.Circle` is its radius
+        (same operations, bit-identical results).
+    xc : array_like
+        Lateral offset of the object's centre (same unit as ``l``).
     below : array_like
         Only contacts with centre height ``<= below`` are considered (used after a separation).
 
@@ -292,10 +331,35 @@ def first_contact(phi1, phi2, r, xc, l=1.0, below=np.inf):
     kind : ndarray of int
         Index into :data:`CONTACT_KINDS`. ``outside`` means the object meets the outer face of
         a link, the base point, or the back of the elbow: it cannot be grasped.
+
+    Notes
+    -----
+    The first contact is the highest centre height among the candidates: tangency with the
+    interior of link 1 or link 2 on its inner or outer side (the shape's support point in the
+    direction of the link's normal within the segment), the tip, joint 2 and the base point
+    (the shape's drop height onto each). A tip contact is graspable only where the object
+    presses the inner face of link 2 there, a joint-2 contact only where it presses the inner
+    faces of both links: its outward normal at the vertex within 90 degrees of the inner-contact
+    normal of the link (:func:`_presses_inner_face`). At the tip this says that the object's
+    push, along its outward normal ``n``, has an opening (clockwise) moment
+    ``(T - J2) x n = -l cos(nu - q2) < 0`` about joint 2, as a push on the inner face has. For a
+    circle it is the old test, the centre on the inner side of the link's line; for other
+    shapes the normal, not the centre, decides: a flat object lying on top of the tip can have
+    its centre on the inner side of link 2's line, a tall one pressing the tip sideways on the
+    outer side.
     """
-    phi1, phi2, r, xc, below = np.broadcast_arrays(
-        *(np.asarray(a, dtype=float) for a in (phi1, phi2, r, xc, below))
-    )
+    if isinstance(r, Circle):
+        r = r.r
+    shape = r if isinstance(r, Shape) else None
+    if shape is None:
+        phi1, phi2, r, xc, below = np.broadcast_arrays(
+            *(np.asarray(a, dtype=float) for a in (phi1, phi2, r, xc, below))
+        )
+    else:
+        probe = shape.support(np.zeros(()))
+        phi1, phi2, xc, below, _ = np.broadcast_arrays(
+            *(np.asarray(a, dtype=float) for a in (phi1, phi2, xc, below, probe))
+        )
     q1, q2 = phi1, phi1 + phi2
     j2x, j2y, tx, ty = forward_kinematics(q1, q2, l)
     zero = np.zeros_like(q1)
@@ -305,15 +369,22 @@ def first_contact(phi1, phi2, r, xc, l=1.0, below=np.inf):
     v_j2 = _vertex_candidate(j2x, j2y, xc, r)
     v_o = _vertex_candidate(zero, zero, xc, r)
     # order matters only for exact ties: interior tangency first
-    cands = np.stack([l1_in, v_tip, l2_in, v_j2, l1_out, l2_out, v_o])
+    cands = np.stack(np.broadcast_arrays(l1_in, v_tip, l2_in, v_j2, l1_out, l2_out, v_o))
     cands = np.where(cands <= below + 1e-12, cands, -np.inf)
     which = np.argmax(cands, axis=0)
     y0 = np.take_along_axis(cands, which[None], axis=0)[0]
     kind = np.array([K_LINK1, K_TIP, K_LINK2, K_JOINT2, K_OUTSIDE, K_OUTSIDE, K_OUTSIDE])[which]
-    # a tip or elbow contact is graspable only with the centre on the inner side of the links
-    n2_side = -(xc - j2x) * np.sin(q2) + (y0 - j2y) * np.cos(q2)
-    n1_side = -xc * np.sin(q1) + y0 * np.cos(q1)
-    kind = np.where((kind == K_TIP) & (n2_side <= 0.0), K_OUTSIDE, kind)
-    kind = np.where((kind == K_JOINT2) & ((n1_side <= 0.0) | (n2_side <= 0.0)), K_OUTSIDE, kind)
+    # a tip or elbow contact is graspable only with the object pressing the links' inner faces
+    if shape is None:  # the circle: the centre on the inner side of the link's line
+        n2_side = -(xc - j2x) * np.sin(q2) + (y0 - j2y) * np.cos(q2)
+        n1_side = -xc * np.sin(q1) + y0 * np.cos(q1)
+        tip_out = n2_side <= 0.0
+        j2_out = (n1_side <= 0.0) | (n2_side <= 0.0)
+    else:
+        tip_out = ~_presses_inner_face(shape, q2, tx, ty, xc, y0)
+        j2_out = ~(_presses_inner_face(shape, q1, j2x, j2y, xc, y0)
+                   & _presses_inner_face(shape, q2, j2x, j2y, xc, y0))
+    kind = np.where((kind == K_TIP) & tip_out, K_OUTSIDE, kind)
+    kind = np.where((kind == K_JOINT2) & j2_out, K_OUTSIDE, kind)
     kind = np.where(np.isfinite(y0), kind, K_NONE)
     return y0, kind
