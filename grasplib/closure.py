@@ -56,7 +56,15 @@ exactly ``alpha_T > 90 deg``, and "some below" is ``alpha_1 < 90 deg``: the two 
 (The only exception is the degenerate, measure-zero pair ``alpha_1 = 0``, ``alpha_T = 180
 deg``, where the paper's test says yes and the object can in fact slide sideways.) Outside
 that domain the paper's inequality is not a closure test: e.g. ``alpha_1 = 80``,
-``alpha_T = 300 deg`` passes it although all four contacts lie on the lower half.
+``alpha_T = 300 deg`` passes it although all four contacts lie on the lower half. (Nor at
+``alpha_T = alpha_1`` up to round-off, where the unwrapping can add a full turn.)
+
+The reduction is about *contacts*. The engine's default enclosure test
+(``Options.enclosure = 'tip'``) puts the tip *position* of link 2 in place of ``alpha_T``;
+where link 2 touches along its length the tip lies beyond the contact, further
+counter-clockwise about ``C``, so that test accepts every closed grasp and also some whose two
+contacts both have normals below the horizontal. ``enclosure = 'contact'`` is the closure
+test.
 
 The margin is continuous in the normals and is twice the angle by which every force may turn
 (independently) without losing closure; it changes sign where closure is lost, so a root
