@@ -348,7 +348,7 @@ def first_contact(phi1, phi2, r, xc, l=1.0, below=np.inf):
     its centre on the inner side of link 2's line, a tall one pressing the tip sideways on the
     outer side.
     """
-    if isinstance(r, Circle):
+    if type(r) is Circle:  # a circle is its radius (a subclass takes the general path)
         r = r.r
     shape = r if isinstance(r, Shape) else None
     if shape is None:

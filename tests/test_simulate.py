@@ -311,19 +311,13 @@ def test_event_clearance_has_the_sign_of_the_event(monkeypatch):
     assert not bad, bad
 
 
-def test_general_shape_path_reproduces_the_circle(monkeypatch):
+def test_general_shape_path_reproduces_the_circle():
     """Every case solver for a general shape (2-D link-2 Newton, tangents and ring points
-    from the shape's primitives, normals from its parameter) run on a circle gives the
-    closed-form circle's outcomes and forces on a random sample of grasps."""
-    import sys
-
+    from the shape's primitives, normals from its parameter, the general first contact) run
+    on a circle gives the closed-form circle's outcomes and forces on a random sample."""
     from grasplib.shapes import Circle
 
-    sim = sys.modules["grasplib.simulate"]
     generic = type("GenericCircle", (Circle,), {})  # not the Circle: the general-shape path
-    first = sim.first_contact
-    monkeypatch.setattr(sim, "first_contact", lambda p1, p2, r, *a, **k: first(
-        p1, p2, getattr(r, "r", r), *a, **k))
     rng = np.random.default_rng(7)
     n = 2500
     args = (rng.uniform(0, 90, n), rng.uniform(0, 90, n), rng.choice([0.1, 1.0, 10.0], n), MU)
