@@ -17,6 +17,15 @@ Conventions (those of :mod:`grasplib.geometry`)
 * Normal angles ``nu`` use the same convention: the outward unit normal is
   ``(sin nu, -cos nu)``. For the circle ``nu = t``.
 * Mirror symmetry: ``P(-t)`` is ``P(t)`` reflected in the vertical through ``C``.
+* Angles returned by :meth:`Shape.normal_angle` and :meth:`Shape.param_of_normal` are not
+  reduced to ``(-pi, pi]``: each is continued from its argument (it lies within ``pi/2`` of
+  it), as the circle's ``nu = t`` is, so ``param_of_normal(normal_angle(t)) == t`` for any
+  real ``t``.
+
+Shapes: :class:`Circle` (closed forms), :class:`Ellipse` (closed forms except the ring
+intersection and the Euclidean distance) and :class:`Superellipse` (iterative tangent, ring
+and distance). The iterations are vectorised with a fixed maximum number of steps (bracketed
+Ridders root finding, golden-section minimisation); none loops over the elements in Python.
 """
 
 from __future__ import annotations
@@ -25,9 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import check_real_array
+from ._checks import broadcast_named, check_array_range, check_real_array
 
-__all__ = ["Shape", "Circle"]
+__all__ = ["Shape", "Circle", "Ellipse"]
 
 
 class Shape:
@@ -155,6 +164,11 @@ class Circle(Shape):
         return Circle(self.r * np.asarray(factor, dtype=float))
 
     @property
+    def area(self):
+        """Area ``pi r^2`` (length squared)."""
+        return np.pi * self.r ** 2
+
+    @property
     def half_width(self):
         return self.r
 
@@ -210,3 +224,369 @@ class Circle(Shape):
         m = (rc * rc + radius * radius - self.r * self.r) / (2.0 * radius * rc)
         with np.errstate(invalid="ignore"):
             return np.arctan2(dy, dx) + branch * np.arccos(m)
+
+
+# -- helpers of the non-circular shapes -------------------------------------------------------
+_TWO_PI = 2.0 * np.pi
+_INV_PHI = 0.5 * (np.sqrt(5.0) - 1.0)
+
+#: Limits of the shape parameters (anything outside is refused with a message).
+ASPECT_RANGE = (0.2, 5.0)   # b / a
+EXPONENT_RANGE = (2.0, 10.0)  # superellipse exponent n
+
+#: Maximum iterations of the bracketed root finder (Ridders; each at least halves the bracket
+#: and converges quadratically near a simple root, so a few are used in practice).
+ROOT_ITERATIONS = 60
+#: Samples of the whole boundary searched for the ring crossings (:meth:`ring_angle`).
+RING_SAMPLES = 64
+#: Samples of a quarter of the boundary searched for the nearest point (superellipse).
+DISTANCE_SAMPLES = 32
+#: Golden-section steps refining a sampled minimum (each shrinks the bracket by 0.618).
+GOLDEN_ITERATIONS = 70
+
+
+def _near(angle, ref):
+    """``angle`` plus the multiple of ``2 pi`` that brings it nearest to ``ref``."""
+    return angle + _TWO_PI * np.round((ref - angle) / _TWO_PI)
+
+
+def _wrap(angle):
+    """``angle`` reduced to ``[-pi, pi)``."""
+    return (angle + np.pi) % _TWO_PI - np.pi
+
+
+def _ridders(f, a, b, fa, fb, atol=0.0, rtol=4e-16, iterations=ROOT_ITERATIONS):
+    """Root of ``f`` between the ends ``a`` and ``b`` (any order; ``fa * fb <= 0``).
+
+    Vectorised Ridders' method: every step evaluates ``f`` at the midpoint and at an
+    exponential interpolation inside the bracket, keeps a sign change and at least halves
+    the bracket. Stops when every bracket is shorter than ``atol + rtol (|a| + |b|)`` (or
+    holds NaN). Returns the end with the smaller ``|f|``.
+    """
+    with np.errstate(all="ignore"):
+        for _ in range(iterations):
+            if np.all(~(np.abs(b - a) > atol + rtol * (np.abs(a) + np.abs(b)))):
+                break
+            m = 0.5 * (a + b)
+            fm = f(m)
+            root = np.sqrt(fm * fm - fa * fb)
+            x = m + np.where(root > 0.0, (m - a) * np.sign(fa - fb) * fm / root, 0.0)
+            fx = f(x)
+            between = np.sign(fm) != np.sign(fx)          # root between m and x
+            low = ~between & (np.sign(fa) != np.sign(fx))  # between a and x, else x and b
+            a, fa = np.where(between, m, np.where(low, a, x)), np.where(
+                between, fm, np.where(low, fa, fx))
+            b, fb = np.where(between | low, x, b), np.where(between | low, fx, fb)
+            hit = fx == 0.0
+            a, b, fa, fb = (np.where(hit, x, a), np.where(hit, x, b), np.where(hit, 0.0, fa),
+                            np.where(hit, 0.0, fb))
+        return np.where(np.abs(fa) <= np.abs(fb), a, b)
+
+
+def _golden_min(f, lo, hi, iterations=GOLDEN_ITERATIONS):
+    """A local minimum of ``f`` in ``[lo, hi]`` by vectorised golden-section search.
+
+    Returns ``(x, f(x))``, the best point found (never worse than the first two probes).
+    """
+    with np.errstate(all="ignore"):
+        x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
+        f1, f2 = f(x1), f(x2)
+        for _ in range(iterations):
+            left = f1 <= f2  # the minimum is in [lo, x2]
+            lo, hi = np.where(left, lo, x1), np.where(left, x2, hi)
+            xn = np.where(left, hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo))
+            fn = f(xn)
+            x1, f1, x2, f2 = (np.where(left, xn, x2), np.where(left, fn, f2),
+                              np.where(left, x1, xn), np.where(left, f1, fn))
+        best = f1 <= f2
+        return np.where(best, x1, x2), np.where(best, f1, f2)
+
+
+def _param_array(name, value):
+    """A size parameter: finite and > 0 (``TypeError`` for non-numbers)."""
+    return _positive_array(name, value)
+
+
+def _check_aspect(a, b):
+    """``ValueError`` unless ``b / a`` is in :data:`ASPECT_RANGE` (and ``a``, ``b`` broadcast)."""
+    aa, bb = broadcast_named(**{"a (half-width)": a, "b (half-height)": b})
+    lo, hi = ASPECT_RANGE
+    ratio = bb / aa
+    bad = ~((ratio >= lo * (1.0 - 1e-12)) & (ratio <= hi * (1.0 + 1e-12)))
+    if np.any(bad):
+        k = int(np.argmax(bad.ravel()))
+        raise ValueError(f"aspect b/a (half-height / half-width) must be in [{lo:g}, {hi:g}], "
+                         f"got {float(ratio.ravel()[k])!r} (a = {float(aa.ravel()[k])!r}, "
+                         f"b = {float(bb.ravel()[k])!r})")
+
+
+def _scalar_or_array(a):
+    return a if a.ndim else float(a)
+
+
+def _superellipse_k(n):
+    """``Gamma(1 + 1/n)^2 / Gamma(1 + 2/n)``: the area of ``|x|^n + |y|^n <= 1`` over 4."""
+    from scipy.special import gamma
+
+    return gamma(1.0 + 1.0 / n) ** 2 / gamma(1.0 + 2.0 / n)
+
+
+class _Oval(Shape):
+    """What the ellipse and the superellipse share: half-axes ``a`` (horizontal) and ``b``
+    (vertical), the scaled polar parameter and the sampled ring search."""
+
+    a: float | np.ndarray
+    b: float | np.ndarray
+
+    @property
+    def half_width(self):
+        """The horizontal half-axis ``a``."""
+        return self.a
+
+    @property
+    def half_height(self):
+        """The vertical half-axis ``b``."""
+        return self.b
+
+    def param_of_point(self, px, py, cx=0.0, cy=0.0):
+        """``arctan2((px - cx) / a, -(py - cy) / b)`` (both arguments multiplied by ``a b``)."""
+        return np.arctan2(self.b * (px - cx), self.a * (cy - py))
+
+    def drop_height(self, px, py, cx):
+        """As :meth:`Shape.drop_height`, and NaN where an argument is NaN."""
+        dx = px - cx
+        y = py - self.lower_boundary(dx)
+        out = np.where(np.abs(dx) <= self.half_width, y, -np.inf)
+        return np.where(np.isnan(dx + py + self.b), np.nan, out)
+
+    # -- batch plumbing ------------------------------------------------------------------
+    def _flatten(self, *args):
+        """``(shape, flat_shape, flat_args)``: every argument and parameter broadcast to one
+        array shape and flattened (the iterative methods work on flat batches)."""
+        arrays = [np.asarray(x, dtype=float) for x in args]
+        shp = np.broadcast_shapes(*(x.shape for x in arrays),
+                                  *(np.shape(v) for _, v in self._params()))
+        flat = [np.broadcast_to(x, shp).ravel() for x in arrays]
+        return shp, self.broadcast(shp), flat
+
+    def _column(self):
+        """The (flat) batch with its parameters as columns, to broadcast against samples."""
+        return type(self)(**{k: np.asarray(v)[:, None] for k, v in self._params()})
+
+    @staticmethod
+    def _unflatten(out, shp):
+        out = out.reshape(shp)
+        return out[()] if out.ndim == 0 else out
+
+    def _nan_in(self, *flat):
+        bad = np.zeros(flat[0].shape, dtype=bool)
+        for x in (*flat, *(v for _, v in self._params())):
+            bad |= np.isnan(x)
+        return bad
+
+    # -- the ring ------------------------------------------------------------------------
+    def ring_angle(self, ox, oy, radius, cx, cy, branch):
+        """Boundary points at distance ``radius`` from ``O``, as their angle about ``O``.
+
+        The crossings are found by sampling ``|P(t) - O| - radius`` at
+        :data:`RING_SAMPLES` parameters, refining every sign change (Ridders) and every
+        sampled near-zero minimum or maximum (golden section, for two crossings closer than
+        the sample spacing), so up to four crossings are found. ``branch = +1`` returns the
+        most counter-clockwise crossing as seen from ``O``, ``-1`` the most clockwise one,
+        angles measured from the direction ``O -> C`` in ``[-pi, pi)``; where the ring
+        crosses the boundary twice (always for the circle) these are the crossing
+        counter-clockwise of the other, and the other, as in :meth:`Circle.ring_angle`. For
+        a ring about an ``O`` outside the shape they are the points a radius turning
+        clockwise (``+1``) or counter-clockwise (``-1``) about ``O`` meets first. Returns
+        ``arctan2(cy - oy, cx - ox) + psi``, so the values are in ``(-2 pi, 2 pi)`` like the
+        circle's. NaN where the ring misses the boundary.
+        """
+        shp, fs, (ox, oy, rr, cx, cy, br) = self._flatten(ox, oy, radius, cx, cy, branch)
+        base = np.arctan2(cy - oy, cx - ox)
+        h = _TWO_PI / RING_SAMPLES
+        tk = -np.pi + h * np.arange(RING_SAMPLES)
+
+        def residual(idx):
+            sub, x0, y0, r0, xc, yc = fs.take(idx), ox[idx], oy[idx], rr[idx], cx[idx], cy[idx]
+
+            def f(t):
+                px, py = sub.point(t, xc, yc)
+                return np.hypot(px - x0, py - y0) - r0
+            return f
+
+        with np.errstate(all="ignore"):
+            px, py = fs._column().point(tk[None, :], cx[:, None], cy[:, None])
+            fk = np.hypot(px - ox[:, None], py - oy[:, None]) - rr[:, None]
+            f_next, f_prev = np.roll(fk, -1, axis=1), np.roll(fk, 1, axis=1)
+            # sign changes between neighbouring samples
+            ie, ke = np.nonzero((fk > 0.0) != (f_next > 0.0))
+            los, his, flos, fhis, elems = ([tk[ke]], [tk[ke] + h], [fk[ie, ke]],
+                                           [f_next[ie, ke]], [ie])
+            # a sampled minimum above zero (maximum below) that may hide two crossings
+            spread = np.abs(f_prev - fk) + np.abs(f_next - fk)
+            for sgn in (1.0, -1.0):
+                g = sgn * fk
+                dip = ((g > 0.0) & (g <= sgn * f_prev) & (g <= sgn * f_next) & (g <= spread))
+                i, k = np.nonzero(dip)
+                if i.size == 0:
+                    continue
+                f = residual(i)
+                tm, gm = _golden_min(lambda t, f=f, sgn=sgn: sgn * f(t), tk[k] - h, tk[k] + h,
+                                     iterations=40)
+                cut = gm <= 0.0
+                i, k, tm, fm = i[cut], k[cut], tm[cut], sgn * gm[cut]
+                los += [tk[k] - h, tm]
+                his += [tm, tk[k] + h]
+                flos += [f_prev[i, k], fm]
+                fhis += [fm, f_next[i, k]]
+                elems += [i, i]
+            elem = np.concatenate(elems)
+            lo, hi = np.concatenate(los), np.concatenate(his)
+            t = _ridders(residual(elem), lo, hi, np.concatenate(flos), np.concatenate(fhis),
+                         atol=1e-15)
+            qx, qy = fs.take(elem).point(t, cx[elem], cy[elem])
+            psi = _wrap(np.arctan2(qy - oy[elem], qx - ox[elem]) - base[elem])
+            hi_psi = np.full(base.shape, -np.inf)
+            lo_psi = np.full(base.shape, np.inf)
+            np.maximum.at(hi_psi, elem, psi)
+            np.minimum.at(lo_psi, elem, psi)
+            psi = np.where(br > 0, hi_psi, lo_psi)
+            out = np.where(np.isfinite(psi), base + psi, np.nan)
+        out = np.where(self._nan_in(ox, oy, rr, cx, cy, br), np.nan, out)
+        return self._unflatten(out, shp)
+
+
+@dataclass(frozen=True)
+class Ellipse(_Oval):
+    """An ellipse with horizontal half-axis ``a`` and vertical half-axis ``b``.
+
+    Parameters
+    ----------
+    a, b : float or array
+        Half-width and half-height (lengths, finite, ``> 0``) with aspect ``b / a`` in
+        ``[0.2, 5]``. Arrays (broadcasting with each other) give one ellipse per grasp.
+
+    Notes
+    -----
+    The parameter is the eccentric anomaly measured from the lowest point,
+    ``P = C + (a sin t, -b cos t)``: the polar angle of ``P - C`` after scaling ``x`` by
+    ``1/a`` and ``y`` by ``1/b``, which maps the ellipse on the unit circle (where ``t`` is
+    the circle's contact angle). The outward normal has angle
+    ``nu = arctan2(b sin t, a cos t)``, its inverse is ``t = arctan2(a sin nu, b cos nu)``
+    (each continued from its argument, see the module docstring) and the support is
+    ``sqrt(a^2 sin^2 nu + b^2 cos^2 nu)``. The tangent from a point is the circle's after
+    the scaling (tangency and the side of a line are affine invariants); the ring crossings
+    are searched for numerically (:meth:`_Oval.ring_angle`) and the distance is Eberly's
+    (robust root of a monotone function of one variable, here by Ridders' method).
+    ``Ellipse(r, r)`` is :class:`Circle` ``(r)`` to round-off.
+    """
+
+    a: float | np.ndarray
+    b: float | np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "a", _param_array("a (half-width)", self.a))
+        object.__setattr__(self, "b", _param_array("b (half-height)", self.b))
+        _check_aspect(self.a, self.b)
+
+    @classmethod
+    def with_area(cls, area, aspect) -> Ellipse:
+        """The ellipse of area ``area`` (length squared) and aspect ``b / a``."""
+        area = _positive_array("area", area)
+        aspect = _scalar_or_array(check_array_range("aspect (b/a)", aspect, *ASPECT_RANGE))
+        a = np.sqrt(area / (np.pi * aspect))
+        return cls(a, aspect * a)
+
+    @classmethod
+    def with_width(cls, width, aspect) -> Ellipse:
+        """The ellipse of width ``2 a = width`` (length) and aspect ``b / a``."""
+        width = _positive_array("width (2 a)", width)
+        aspect = _scalar_or_array(check_array_range("aspect (b/a)", aspect, *ASPECT_RANGE))
+        return cls(0.5 * width, aspect * (0.5 * width))
+
+    def scaled(self, factor) -> Ellipse:
+        f = np.asarray(factor, dtype=float)
+        return Ellipse(self.a * f, self.b * f)
+
+    @property
+    def area(self):
+        """Area ``pi a b`` (length squared)."""
+        return np.pi * self.a * self.b
+
+    def point(self, t, cx=0.0, cy=0.0):
+        return cx + self.a * np.sin(t), cy - self.b * np.cos(t)
+
+    def tangent(self, t):
+        return self.a * np.cos(t), self.b * np.sin(t)
+
+    def normal_angle(self, t):
+        return _near(np.arctan2(self.b * np.sin(t), self.a * np.cos(t)), t)
+
+    def param_of_normal(self, nu):
+        return _near(np.arctan2(self.a * np.sin(nu), self.b * np.cos(nu)), nu)
+
+    def support(self, nu):
+        return np.hypot(self.a * np.sin(nu), self.b * np.cos(nu))
+
+    def curvature_radius(self, t):
+        """Radius of curvature at parameter ``t`` (length):
+        ``(a^2 cos^2 t + b^2 sin^2 t)^(3/2) / (a b)``."""
+        return np.hypot(self.a * np.cos(t), self.b * np.sin(t)) ** 3 / (self.a * self.b)
+
+    def gauge(self, px, py, cx=0.0, cy=0.0):
+        return np.hypot((px - cx) / self.a, (py - cy) / self.b)
+
+    def lower_boundary(self, x):
+        u = x / self.a
+        with np.errstate(invalid="ignore"):
+            return -self.b * np.sqrt((1.0 - u) * (1.0 + u))
+
+    def tangent_from(self, jx, jy, cx, cy):
+        """The circle's closed form in the frame scaled by ``1/a``, ``1/b``: the tangency
+        parameter is the scaled line's angle; the line's angle is the normal angle there and
+        the distance is ``sqrt(d'^2 - 1) hypot(a cos t, b sin t)``, ``d'`` the scaled
+        distance ``|J - C|``."""
+        dx, dy = (cx - jx) / self.a, (cy - jy) / self.b
+        dist = np.hypot(dx, dy)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.arctan2(dy, dx) - np.arcsin(1.0 / dist)
+            s = np.sqrt(dist * dist - 1.0) * np.hypot(self.a * np.cos(t), self.b * np.sin(t))
+        return self.normal_angle(t), s, t
+
+    def distance(self, px, py, cx=0.0, cy=0.0):
+        """Signed Euclidean distance by Eberly's method ("Distance from a point to an
+        ellipse", Geometric Tools, 2013): in the quadrant of ``P`` with the major axis
+        first, the foot is ``x_i = y_i / (1 + s / e_i^2)`` with ``s`` the root of a
+        decreasing convex function in a known bracket (found here by Ridders' method, in
+        the variable ``u = 1 + s / e_1^2`` so that the small ``u`` of points near the major
+        axis keep their relative precision); points on an axis are closed forms."""
+        shp, fs, (px, py, cx, cy) = self._flatten(px, py, cx, cy)
+        a, b = fs.a, fs.b
+        wide = a >= b
+        e0, e1 = np.where(wide, a, b), np.where(wide, b, a)
+        dx, dy = np.abs(px - cx), np.abs(py - cy)
+        y0, y1 = np.where(wide, dx, dy), np.where(wide, dy, dx)
+        with np.errstate(all="ignore"):
+            z0, z1 = y0 / e0, y1 / e1
+            g = z0 * z0 + z1 * z1 - 1.0
+            r0 = (e0 / e1) ** 2
+            n0 = r0 * z0
+
+            def f(u):
+                return (n0 / (u + (r0 - 1.0))) ** 2 + (z1 / u) ** 2 - 1.0
+
+            u_lo = z1
+            u_hi = np.where(g < 0.0, 1.0, np.hypot(n0, z1))
+            u = _ridders(f, u_lo, u_hi, np.maximum(f(u_lo), 0.0), np.minimum(f(u_hi), 0.0))
+            x0, x1 = r0 * y0 / (u + (r0 - 1.0)), y1 / u
+            d_gen = np.hypot(x0 - y0, x1 - y1)
+            # on the major axis: the foot leaves the axis inside the evolute
+            numer, denom = e0 * y0, e0 * e0 - e1 * e1
+            xde = numer / denom
+            d_major = np.where(numer < denom,
+                               np.hypot(e0 * xde - y0, e1 * np.sqrt(1.0 - xde * xde)),
+                               np.abs(y0 - e0))
+            d = np.where(y1 > 0.0, np.where(y0 > 0.0, d_gen, np.abs(y1 - e1)), d_major)
+            d = np.where(g < 0.0, -d, d)
+        d = np.where(self._nan_in(px, py, cx, cy), np.nan, d)
+        return self._unflatten(d, shp)
