@@ -36,7 +36,7 @@ import numpy as np
 
 from ._checks import broadcast_named, check_array_range, check_real_array
 
-__all__ = ["Shape", "Circle", "Ellipse"]
+__all__ = ["Shape", "Circle", "Ellipse", "Superellipse"]
 
 
 class Shape:
@@ -452,7 +452,7 @@ class _Oval(Shape):
             np.minimum.at(lo_psi, elem, psi)
             psi = np.where(br > 0, hi_psi, lo_psi)
             out = np.where(np.isfinite(psi), base + psi, np.nan)
-        out = np.where(self._nan_in(ox, oy, rr, cx, cy, br), np.nan, out)
+        out = np.where(fs._nan_in(ox, oy, rr, cx, cy, br), np.nan, out)
         return self._unflatten(out, shp)
 
 
@@ -588,5 +588,187 @@ class Ellipse(_Oval):
                                np.abs(y0 - e0))
             d = np.where(y1 > 0.0, np.where(y0 > 0.0, d_gen, np.abs(y1 - e1)), d_major)
             d = np.where(g < 0.0, -d, d)
-        d = np.where(self._nan_in(px, py, cx, cy), np.nan, d)
+        d = np.where(fs._nan_in(px, py, cx, cy), np.nan, d)
+        return self._unflatten(d, shp)
+
+
+def _spow(x, p):
+    """``sign(x) |x|^p``."""
+    return np.sign(x) * np.abs(x) ** p
+
+
+@dataclass(frozen=True)
+class Superellipse(_Oval):
+    """The superellipse ``|x/a|^n + |y/b|^n = 1`` about ``C``.
+
+    Parameters
+    ----------
+    a, b : float or array
+        Half-width and half-height (lengths, finite, ``> 0``) with aspect ``b / a`` in
+        ``[0.2, 5]``.
+    n : float or array
+        Exponent in ``[2, 10]``: ``2`` is the ellipse, ``10`` nearly a rectangle with
+        rounded corners. ``a``, ``b`` and ``n`` broadcast (one shape per grasp).
+
+    Notes
+    -----
+    The parameter is the scaled polar angle, ``P = C + g(t) (a sin t, -b cos t)`` with
+    ``g(t) = (|sin t|^n + |cos t|^n)^(-1/n)``: the polar angle of ``P - C`` after scaling
+    ``x`` by ``1/a`` and ``y`` by ``1/b`` (for ``n = 2`` the ellipse's parameter). It is a
+    regular parameter for every ``n >= 2`` (``P'`` never vanishes). The normal angle is
+    not: for ``n > 2`` the curvature vanishes at the four axis points, where
+    ``nu - nu_axis ~ (t - t_axis)^(n-1)``, so ``d nu / d t = 0`` there and the inverse
+    ``t(nu)`` has an infinite slope; a parameter by normal angle would crowd no points into
+    the flat sides. :meth:`param_of_normal` is still a closed form, but near an axis point
+    it is ill conditioned (a round-off ``e`` in ``nu`` moves ``t`` by about
+    ``e^(1/(n-1))``, along a nearly flat stretch of boundary, so the support value and the
+    line are hardly affected).
+
+    The outward normal is the gradient ``(sgn(x) |x/a|^(n-1) / a, sgn(y) |y/b|^(n-1) / b)``;
+    the point with a given normal follows from it in closed form and the support is the
+    dual norm ``(|a sin nu|^m + |b cos nu|^m)^(1/m)``, ``m = n / (n - 1)`` (the dot product
+    of the support point with the normal, simplified). The tangent from a point, the ring
+    crossings and the distance are iterative (see each method).
+    """
+
+    a: float | np.ndarray
+    b: float | np.ndarray
+    n: float | np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "a", _param_array("a (half-width)", self.a))
+        object.__setattr__(self, "b", _param_array("b (half-height)", self.b))
+        n = check_array_range("n (superellipse exponent)", self.n, *EXPONENT_RANGE)
+        object.__setattr__(self, "n", _scalar_or_array(n))
+        _check_aspect(self.a, self.b)
+        broadcast_named(**{"a (half-width)": self.a, "b (half-height)": self.b,
+                           "n (superellipse exponent)": self.n})
+
+    @classmethod
+    def with_area(cls, area, aspect, n) -> Superellipse:
+        """The superellipse of area ``area`` (length squared), aspect ``b / a`` and
+        exponent ``n``."""
+        area = _positive_array("area", area)
+        aspect = _scalar_or_array(check_array_range("aspect (b/a)", aspect, *ASPECT_RANGE))
+        n = _scalar_or_array(check_array_range("n (superellipse exponent)", n,
+                                               *EXPONENT_RANGE))
+        a = np.sqrt(area / (4.0 * aspect * _superellipse_k(n)))
+        return cls(a, aspect * a, n)
+
+    @classmethod
+    def with_width(cls, width, aspect, n) -> Superellipse:
+        """The superellipse of width ``2 a = width`` (length), aspect ``b / a`` and
+        exponent ``n``."""
+        width = _positive_array("width (2 a)", width)
+        aspect = _scalar_or_array(check_array_range("aspect (b/a)", aspect, *ASPECT_RANGE))
+        return cls(0.5 * width, aspect * (0.5 * width), n)
+
+    def scaled(self, factor) -> Superellipse:
+        f = np.asarray(factor, dtype=float)
+        return Superellipse(self.a * f, self.b * f, self.n)
+
+    @property
+    def area(self):
+        """Area ``4 a b Gamma(1 + 1/n)^2 / Gamma(1 + 2/n)`` (length squared)."""
+        return 4.0 * self.a * self.b * _superellipse_k(self.n)
+
+    def _g(self, s, c):
+        return (np.abs(s) ** self.n + np.abs(c) ** self.n) ** (-1.0 / self.n)
+
+    def point(self, t, cx=0.0, cy=0.0):
+        s, c = np.sin(t), np.cos(t)
+        g = self._g(s, c)
+        return cx + self.a * g * s, cy - self.b * g * c
+
+    def tangent(self, t):
+        """``g' = -g^(n+1) sin t cos t (|sin t|^(n-2) - |cos t|^(n-2))``, then the product
+        rule."""
+        s, c, n = np.sin(t), np.cos(t), self.n
+        g = self._g(s, c)
+        dg = -g ** (n + 1.0) * s * c * (np.abs(s) ** (n - 2.0) - np.abs(c) ** (n - 2.0))
+        return self.a * (dg * s + g * c), self.b * (g * s - dg * c)
+
+    def normal_angle(self, t):
+        s, c, n = np.sin(t), np.cos(t), self.n
+        return _near(np.arctan2(self.b * _spow(s, n - 1.0), self.a * _spow(c, n - 1.0)), t)
+
+    def param_of_normal(self, nu):
+        s, c, m = np.sin(nu), np.cos(nu), 1.0 / (self.n - 1.0)
+        return _near(np.arctan2(_spow(self.a * s, m), _spow(self.b * c, m)), nu)
+
+    def support(self, nu):
+        m = self.n / (self.n - 1.0)
+        return (np.abs(self.a * np.sin(nu)) ** m
+                + np.abs(self.b * np.cos(nu)) ** m) ** (1.0 / m)
+
+    def gauge(self, px, py, cx=0.0, cy=0.0):
+        """``(|x/a|^n + |y/b|^n)^(1/n)``, evaluated as ``M (1 + (m/M)^n)^(1/n)`` with ``M``,
+        ``m`` the larger and smaller term (no overflow or underflow)."""
+        u, v = np.abs((px - cx) / self.a), np.abs((py - cy) / self.b)
+        hi, lo = np.maximum(u, v), np.minimum(u, v)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r = np.where(hi > 0.0, lo / hi, 0.0)
+        return hi * (1.0 + r ** self.n) ** (1.0 / self.n)
+
+    def lower_boundary(self, x):
+        with np.errstate(invalid="ignore"):
+            return -self.b * (1.0 - np.abs(x / self.a) ** self.n) ** (1.0 / self.n)
+
+    def tangent_from(self, jx, jy, cx, cy):
+        """Root in ``t`` of ``(P(t) - J) x P'(t)`` (Ridders). For ``J`` outside, with
+        ``t0 = param_of_point(J)`` the ray from ``C`` through ``J``, the cross product is
+        ``< 0`` at ``t0`` and ``> 0`` at ``t0 + pi`` (central symmetry) and changes sign
+        once in between, at the tangency with the shape on the left (the angle of
+        ``P - J`` seen from ``J`` is smallest there). The parameter is then taken on the
+        ellipse's branch (within ``pi/2`` of the scaled direction ``J -> C``)."""
+        shp, fs, (jx, jy, cx, cy) = self._flatten(jx, jy, cx, cy)
+
+        def cross(t):
+            px, py = fs.point(t, cx, cy)
+            tx, ty = fs.tangent(t)
+            return (px - jx) * ty - (py - jy) * tx
+
+        with np.errstate(all="ignore"):
+            outside = fs.gauge(jx, jy, cx, cy) >= 1.0
+            t0 = fs.param_of_point(jx, jy, cx, cy)
+            lo, hi = t0, t0 + np.pi
+            t = _ridders(cross, lo, hi, np.minimum(cross(lo), 0.0),
+                         np.maximum(cross(hi), 0.0), atol=1e-15)
+            ref = np.arctan2((cy - jy) / fs.b, (cx - jx) / fs.a)
+            t = np.where(outside, _near(t, ref), np.nan)
+            px, py = fs.point(t, cx, cy)
+            s = np.hypot(px - jx, py - jy)
+            q = fs.normal_angle(t)
+        return tuple(self._unflatten(x, shp) for x in (q, s, t))
+
+    def distance(self, px, py, cx=0.0, cy=0.0):
+        """Signed Euclidean distance. By the two mirror symmetries the nearest point is in
+        the quadrant of ``P``; that quarter of the boundary is sampled at
+        :data:`DISTANCE_SAMPLES` parameters (plus one beyond each axis) and every sampled
+        local minimum of ``|Q - P|^2`` is refined by golden section within its two sample
+        intervals (:data:`GOLDEN_ITERATIONS` steps); the smallest is kept. Outside the
+        shape the quarter has a single critical point; inside there may be up to three
+        (near the corners' centres of curvature), all refined."""
+        shp, fs, (px, py, cx, cy) = self._flatten(px, py, cx, cy)
+        x0, y0 = np.abs(px - cx), np.abs(py - cy)
+        h = 0.5 * np.pi / DISTANCE_SAMPLES
+        tk = 0.5 * np.pi + h * np.arange(-1, DISTANCE_SAMPLES + 2)
+        with np.errstate(all="ignore"):
+            qx, qy = fs._column().point(tk[None, :])
+            d2 = (qx - x0[:, None]) ** 2 + (qy - y0[:, None]) ** 2
+            mid = d2[:, 1:-1]
+            i, k = np.nonzero((mid <= d2[:, :-2]) & (mid <= d2[:, 2:]))
+            k = k + 1
+            sub, xs, ys = fs.take(i), x0[i], y0[i]
+
+            def f(t):
+                x, y = sub.point(t)
+                return (x - xs) ** 2 + (y - ys) ** 2
+
+            _, fmin = _golden_min(f, tk[k] - h, tk[k] + h)
+            best = np.full(x0.shape, np.inf)
+            np.minimum.at(best, i, np.minimum(fmin, d2[i, k]))
+            d = np.sqrt(best)
+            d = np.where(fs.gauge(px, py, cx, cy) < 1.0, -d, d)
+        d = np.where(fs._nan_in(px, py, cx, cy), np.nan, d)
         return self._unflatten(d, shp)
