@@ -259,13 +259,19 @@ def _ridders(f, a, b, fa, fb, atol=0.0, rtol=4e-16, iterations=ROOT_ITERATIONS):
     """Root of ``f`` between the ends ``a`` and ``b`` (any order; ``fa * fb <= 0``).
 
     Vectorised Ridders' method: every step evaluates ``f`` at the midpoint and at an
-    exponential interpolation inside the bracket, keeps a sign change and at least halves
-    the bracket. Stops when every bracket is shorter than ``atol + rtol (|a| + |b|)`` (or
-    holds NaN). Returns the end with the smaller ``|f|``.
+    exponential interpolation inside the bracket and keeps a sign change, so the bracket at
+    least halves; near a simple root the estimates converge quadratically. An element stops
+    (and is frozen) when two successive estimates, or its bracket ends, are within
+    ``atol + rtol (|a| + |b|)``, when ``f`` vanishes, or when it holds NaN; the loop stops
+    when every element has. Returns the estimate or bracket end with the smallest ``|f|``.
     """
     with np.errstate(all="ignore"):
+        x_best, f_best = np.where(np.abs(fa) <= np.abs(fb), a, b), np.minimum(np.abs(fa),
+                                                                              np.abs(fb))
+        x_prev = np.full(np.shape(x_best), np.nan)
+        done = np.isnan(x_best) | (f_best == 0.0)
         for _ in range(iterations):
-            if np.all(~(np.abs(b - a) > atol + rtol * (np.abs(a) + np.abs(b)))):
+            if np.all(done):
                 break
             m = 0.5 * (a + b)
             fm = f(m)
@@ -274,13 +280,20 @@ def _ridders(f, a, b, fa, fb, atol=0.0, rtol=4e-16, iterations=ROOT_ITERATIONS):
             fx = f(x)
             between = np.sign(fm) != np.sign(fx)          # root between m and x
             low = ~between & (np.sign(fa) != np.sign(fx))  # between a and x, else x and b
-            a, fa = np.where(between, m, np.where(low, a, x)), np.where(
+            na, nfa = np.where(between, m, np.where(low, a, x)), np.where(
                 between, fm, np.where(low, fa, fx))
-            b, fb = np.where(between | low, x, b), np.where(between | low, fx, fb)
-            hit = fx == 0.0
-            a, b, fa, fb = (np.where(hit, x, a), np.where(hit, x, b), np.where(hit, 0.0, fa),
-                            np.where(hit, 0.0, fb))
-        return np.where(np.abs(fa) <= np.abs(fb), a, b)
+            nb, nfb = np.where(between | low, x, b), np.where(between | low, fx, fb)
+            keep = done
+            a, fa = np.where(keep, a, na), np.where(keep, fa, nfa)
+            b, fb = np.where(keep, b, nb), np.where(keep, fb, nfb)
+            better = ~keep & (np.abs(fx) <= f_best)
+            x_best, f_best = np.where(better, x, x_best), np.where(better, np.abs(fx), f_best)
+            tol = atol + rtol * (np.abs(a) + np.abs(b))
+            done = (keep | (np.abs(x - x_prev) <= tol) | (np.abs(b - a) <= tol) | (fx == 0.0)
+                    | np.isnan(x))
+            x_prev = np.where(keep, x_prev, x)
+        ends = np.where(np.abs(fa) <= np.abs(fb), a, b)
+        return np.where(f_best <= np.minimum(np.abs(fa), np.abs(fb)), x_best, ends)
 
 
 def _golden_min(f, lo, hi, iterations=GOLDEN_ITERATIONS):
@@ -730,7 +743,7 @@ class Superellipse(_Oval):
 
         with np.errstate(all="ignore"):
             outside = fs.gauge(jx, jy, cx, cy) >= 1.0
-            t0 = fs.param_of_point(jx, jy, cx, cy)
+            t0 = np.where(outside, fs.param_of_point(jx, jy, cx, cy), np.nan)
             lo, hi = t0, t0 + np.pi
             t = _ridders(cross, lo, hi, np.minimum(cross(lo), 0.0),
                          np.maximum(cross(hi), 0.0), atol=1e-15)

@@ -22,6 +22,7 @@ SHAPES = {
     "super-2": Superellipse(0.8, 0.5, 2.0),
     "super-4": Superellipse(0.9, 0.45, 4.0),
     "super-8": Superellipse(0.4, 0.9, 8.0),
+    "super-10-1/5": Superellipse(1.0, 0.2, 10.0),
 }
 NEW = [k for k in SHAPES if k != "circle"]
 
@@ -220,7 +221,11 @@ def test_tangent_from(name):
     bx, by = shape.point(tb, CX, CY)
     jx, jy = bx + 1e-13 * np.sin(tb), by - 1e-13 * np.cos(tb)
     q, s, t = shape.tangent_from(jx, jy, CX, CY)
-    assert np.all(s <= 0.05) and np.all(np.abs(np.sin(t - tb)) <= 0.05)
+    p = params(shape)
+    n, big, small = float(p.get("n", 2.0)), max(shape.half_width, shape.half_height), min(
+        shape.half_width, shape.half_height)
+    bound = 3.0 * big * (n * 1e-13 / small) ** (1.0 / n)
+    assert np.all(s <= bound) and np.all(np.abs(np.sin(t - tb)) <= bound / small)
     px, py = shape.point(t, CX, CY)
     np.testing.assert_allclose(jx + s * np.cos(q), px, atol=1e-12)
     np.testing.assert_allclose(jy + s * np.sin(q), py, atol=1e-12)
