@@ -724,9 +724,15 @@ def _eval_link2_shape(p, y, aux, opts):
     z, ok = _newton_system(lambda zz, pp, yy: _link2_shape_state(pp, yy, zz)[0], p, y, z0)
     s, q2 = z.T
     _, q1, _ = _link2_shape_state(p, y, z)
-    fN = link2_normal_force(p, q1, q2, s)
-    ok &= np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
     cy = p.y0 - y
+    # as the circle's s form: on entering link 2 and near joint 2 (aux['sigma'] = +-1) the
+    # solution keeps joint 2 on its side of the line from the base to the object centre
+    # (the other side is another equilibrium, not this one's continuation)
+    br = elbow_branch(q1, p.xc, cy)
+    other = (aux["sigma"] != 0.0) & (br != aux["sigma"])
+    s, q1, q2 = (np.where(other, np.nan, v) for v in (s, q1, q2))
+    fN = link2_normal_force(p, q1, q2, s)
+    ok &= ~other & np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
     ev = np.zeros(y.shape, dtype=np.int8)
     two, lim = link1_margin(q1, p.xc, cy, p.shape, p.l), limit_margin(q1, q2, opts.limit)
     ev[s > p.l] = E_TO_TK
@@ -739,7 +745,7 @@ def _eval_link2_shape(p, y, aux, opts):
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
     margin = _margin((p.l - s) / p.l, s / p.l, two, lim, fN * p.l / p.k2)
     return Eval(ok, s, q1, q2, px, py, p.shape.param_of_normal(q2), fN, p.mu * fN, fR, ev,
-                np.ones_like(s), margin)
+                np.where(s < 0.05 * p.l, br, 0.0), margin)
 
 
 def _newton_system(fun, p, y, z0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7):
