@@ -751,12 +751,14 @@ def _eval_link2_shape(p, y, aux, opts):
 def _newton_system(fun, p, y, z0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7):
     """Vectorised Newton iteration for a small system ``fun(z, p, y) -> res`` (rows: grasps),
     with a forward-difference Jacobian, steps clipped to ``dz_max`` and the stall rule of
-    :func:`_newton`. Returns ``(z, ok)``."""
+    :func:`_newton`, where a clipped step counts half (an entry that only takes clipped
+    steps without halving its residual is given up after twice the stall count). Returns
+    ``(z, ok)``."""
     z = np.array(z0, dtype=float)
     n, m = z.shape
     live = np.arange(n)
     ok = np.zeros(n, dtype=bool)
-    best, since = np.full(n, np.inf), np.zeros(n, dtype=int)
+    best, since = np.full(n, np.inf), np.zeros(n)
     full = np.ones(n, dtype=bool)
     for _ in range(maxit):
         pl, yl, zl = p.take(live), y[live], z[live]
@@ -764,7 +766,8 @@ def _newton_system(fun, p, y, z0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7):
             f = fun(zl, pl, yl)
         conv = np.all(np.abs(f) < tol, axis=1)
         ok[live[conv]] = True
-        best, since, stalled = _stalled(best, since, np.abs(f).max(axis=1), full)
+        best, since, stalled = _stalled(best, since, np.abs(f).max(axis=1),
+                                        np.where(full, 1.0, 0.5))
         keep = ~conv & np.all(np.isfinite(f), axis=1) & ~stalled
         live, f, zl, best, since = live[keep], f[keep], zl[keep], best[keep], since[keep]
         if live.size == 0:

@@ -48,6 +48,8 @@ __all__ = [
     "plot_design_fingers",
     "plot_design_variants",
     "draw_design_summary",
+    "plot_family_ranges",
+    "plot_shape_maps",
 ]
 
 #: Marker style of the optimum configurations drawn on the maps.
@@ -474,3 +476,61 @@ def draw_design_summary(fig: Figure, res, *, objects: Sequence[float] = ()) -> N
     top = max(d.height, 0.0) + (2 * max(objects) + 0.05 if objects else 0.0)
     ax2.set_xlim(-max(d.width, 0.3) - 0.1, max(d.width, 0.3) + 0.1)
     ax2.set_ylim(-0.15, max(top, 0.5) + 0.1)
+
+
+# --------------------------------------------------------------------------- other objects
+
+
+def plot_family_ranges(ax: Axes, values: Sequence[float], ranges: np.ndarray,
+                       labels: Sequence[str], *, best: Sequence[float] | None = None,
+                       xlabel: str, log: bool = False, highlight: str = "A") -> Axes:
+    """Grasp range of several designs against a shape parameter (aspect or exponent).
+
+    ``ranges`` has shape ``(designs, values)``; ``best`` (optional) is the best range found
+    on each object, drawn dashed; the design ``highlight`` is drawn thicker.
+    """
+    for row, name in zip(ranges, labels, strict=True):
+        thick = name == highlight
+        ax.plot(values, row, marker="o", ms=4 if thick else 3, lw=2.4 if thick else 1.2,
+                label=name, zorder=3 if thick else 2)
+    if best is not None:
+        ax.plot(values, best, "k--", lw=1.2, label="best on grid")
+    if log:
+        ax.set_xscale("log")
+        ax.set_xticks(values, labels=[f"{v:.2g}" for v in values])
+        ax.minorticks_off()
+    ax.set_xlabel(xlabel, fontsize=10)
+    ax.set_ylabel(r"$(x_c)_{max}/l$", fontsize=10)
+    ax.tick_params(labelsize=9)
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_shape_maps(maps: Sequence[tuple[str, np.ndarray, np.ndarray]], *,
+                    marks: Mapping[str, tuple[float, float]] | None = None,
+                    step: float = 0.05, panel_size: float = 2.4) -> Figure:
+    """Grasp-range maps over ``(phi1, phi2)`` side by side (Fig. 5 style, one colour bar):
+    ``maps`` holds ``(title, phi, grid)`` with ``grid[i, j]`` at ``(phi[i], phi[j])``."""
+    top = max(float(np.nanmax(g)) for _, _, g in maps)
+    levels = panel_levels(step, step * math.ceil(top / step))
+    fig, axes = plt.subplots(1, len(maps), figsize=(panel_size * len(maps) + 0.9, panel_size),
+                             sharex=True, sharey=True, constrained_layout=True, squeeze=False)
+    cs = None
+    for ax, (title, phi, grid) in zip(axes[0], maps, strict=True):
+        zz = np.ma.masked_invalid(np.asarray(grid, dtype=float))
+        cs = ax.contourf(phi, phi, zz.T, levels=levels, cmap="viridis")
+        ax.contour(phi, phi, zz.T, levels=levels, colors="k", linewidths=0.3, alpha=0.5)
+        for name, (mx, my) in (marks or {}).items():
+            ax.plot([mx], [my], **MARK_STYLE)
+            ax.annotate(name, (mx, my), xytext=(5, 4), textcoords="offset points",
+                        fontsize=9, fontweight="bold")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel(r"$\varphi_1$ (deg)", fontsize=10)
+        ax.set_xticks(np.arange(0, 91, 30))
+        ax.set_yticks(np.arange(0, 91, 30))
+        ax.tick_params(labelsize=9)
+    axes[0, 0].set_ylabel(r"$\varphi_2$ (deg)", fontsize=10)
+    cb = fig.colorbar(cs, ax=axes, shrink=0.85, pad=0.02)
+    cb.set_label(r"$(x_c)_{max}/l$", fontsize=10)
+    cb.ax.tick_params(labelsize=9)
+    return fig
