@@ -6,6 +6,11 @@ Everything here is presentation: it reads :class:`grasplib.Finger`, :class:`gras
 Lengths are drawn in units of the link length ``l`` (the unit of :class:`grasplib.History`), so
 a finger built with :meth:`grasplib.Finger.from_width` is drawn with links of length 1.
 
+The object is a circle's radius (a float, drawn as a circle patch exactly as before shapes
+existed) or any :class:`grasplib.shapes.Shape` (its outline sampled densely along the boundary
+parameter). Wherever an object is passed as ``r`` either is accepted; sizes are taken from
+``half_width`` and ``half_height`` and contact directions from the shape's outward normals.
+
 Two kinds of output work in a static HTML page (no kernel, no network):
 
 * :func:`animation_html` -- a grasp as a ``FuncAnimation(...).to_jshtml()`` frame slider, with
@@ -32,10 +37,12 @@ import numpy as np
 from matplotlib.animation import FuncAnimation
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.patches import Arc, Circle, Rectangle
+from matplotlib.patches import Arc, Circle, Polygon, Rectangle
 
 from . import contact as C
 from .geometry import Finger
+from .shapes import Circle as CircleShape
+from .shapes import Ellipse, Shape, Superellipse
 from .simulate import Grasp, History
 
 __all__ = [
@@ -49,6 +56,8 @@ __all__ = [
     "wrap_pose",
     "draw_finger",
     "draw_object",
+    "object_extents",
+    "object_label",
     "draw_forces",
     "draw_enclosure",
     "draw_scene",
@@ -188,15 +197,18 @@ def outcome_legend(target, outcomes: Sequence[str], *, ncol: int = 2, **kwargs):
 class State:
     """One drawable equilibrium, in units of ``l`` and radians.
 
-    ``q1, q2`` are the absolute link angles, ``(cx, cy)`` the object centre, ``(px, py)`` the
-    contact point, ``alpha`` its angle on the circle; forces are normalised ``f l / k_T``.
+    ``q1, q2`` are the absolute link angles, ``(cx, cy)`` the object centre, ``r`` the object
+    (a circle's radius, or a :class:`~grasplib.shapes.Shape` in units of ``l``), ``(px, py)``
+    the contact point, ``alpha`` its boundary parameter (the contact angle on a circle) and
+    ``nu`` the angle of the object's outward normal there (``alpha`` on a circle); forces are
+    normalised ``f l / k_T``.
     """
 
     q1: float
     q2: float
     cx: float
     cy: float
-    r: float
+    r: float | Shape
     px: float
     py: float
     alpha: float
@@ -206,6 +218,52 @@ class State:
     case: str
     event: str
     y: float
+    nu: float = math.nan  #: outward normal angle at the contact; NaN: the same as ``alpha``
+
+
+# --------------------------------------------------------------------------- objects
+
+
+def _plain_object(r) -> float | Shape:
+    """A circle (float or :class:`~grasplib.shapes.Circle`) as its radius, any other shape as
+    itself."""
+    if isinstance(r, CircleShape):
+        return float(r.r)
+    return r if isinstance(r, Shape) else float(r)
+
+
+def _object_in(r, length: float) -> float | Shape:
+    """The object ``r`` with lengths divided by ``length`` (a circle stays a float)."""
+    r = _plain_object(r)
+    return r / length if not isinstance(r, Shape) else r.scaled(1.0 / length)
+
+
+def object_extents(r) -> tuple[float, float]:
+    """Half-width and half-height of the object ``r`` (a circle's radius or a shape)."""
+    r = _plain_object(r)
+    if isinstance(r, Shape):
+        return float(r.half_width), float(r.half_height)
+    return r, r
+
+
+def object_label(r, length: float = 1.0, *, tex: bool = True) -> str:
+    """Name and size of the object ``r`` in units of ``length`` (written as ``l``), e.g.
+    ``r = 0.5 l`` or ``ellipse a = 0.50 l, b = 0.25 l`` (mathtext unless ``tex=False``)."""
+    r = _object_in(r, length)
+
+    def v(name: str) -> str:
+        return f"${name}$" if tex else name
+
+    unit = v("l")
+    if not isinstance(r, Shape):
+        return f"{v('r')} = {r:.3g} {unit}"
+    size = f"{v('a')} = {float(r.a):.2f} {unit}, {v('b')} = {float(r.b):.2f} {unit}"
+    if isinstance(r, Superellipse):
+        return f"superellipse {size}, {v('n')} = {float(r.n):g}"
+    if isinstance(r, Ellipse):
+        return f"ellipse {size}"
+    hw, hh = object_extents(r)
+    return f"{type(r).__name__.lower()} {hw:.2f} {unit} x {hh:.2f} {unit} (half sizes)"
 
 
 def state_at(grasp: Grasp, i: int) -> State:
@@ -214,17 +272,21 @@ def state_at(grasp: Grasp, i: int) -> State:
     f, length = grasp.finger, grasp.finger.length
     q1 = math.radians(f.phi1 + h.theta1[i])
     q2 = q1 + math.radians(f.phi2 + h.theta2[i])
+    r = _object_in(grasp.r, length)
+    alpha = math.radians(h.alpha[i])
+    nu = float(r.normal_angle(alpha)) if isinstance(r, Shape) else alpha
     return State(
-        q1=q1, q2=q2, cx=grasp.x_c / length, cy=float(h.center_y[i]), r=grasp.r / length,
-        px=float(h.contact[i, 0]), py=float(h.contact[i, 1]), alpha=math.radians(h.alpha[i]),
+        q1=q1, q2=q2, cx=grasp.x_c / length, cy=float(h.center_y[i]), r=r,
+        px=float(h.contact[i, 0]), py=float(h.contact[i, 1]), alpha=alpha,
         f_N=float(h.f_N[i]), f_T=float(h.f_T[i]), f_R=float(h.f_R[i]), case=str(h.case[i]),
-        event=str(h.event[i]), y=float(h.y[i]),
+        event=str(h.event[i]), y=float(h.y[i]), nu=nu,
     )
 
 
-def wrap_pose(q1: float, cx: float, cy: float, r: float) -> tuple[float, bool, bool]:
+def wrap_pose(q1: float, cx: float, cy: float, r: float | Shape) -> tuple[float, bool, bool]:
     """Where link 2 stops when joint 2 is actuated with link 1 held (unit links): ``(q2,
-    reaches, tangent)`` as floats, from :func:`grasplib.contact.wrap_pose`."""
+    reaches, tangent)`` as floats, from :func:`grasplib.contact.wrap_pose` (``r`` a circle's
+    radius or a shape)."""
     q2, reaches, tangent, _ = C.wrap_pose(q1, cx, cy, r)
     return float(q2), bool(reaches), bool(tangent)
 
@@ -255,11 +317,29 @@ def draw_finger(ax: Axes, q1: float, q2: float, *, color: str | None = None, lw:
     return pts
 
 
-def draw_object(ax: Axes, cx: float, cy: float, r: float, *, alpha: float = 0.85,
+#: Boundary samples of a drawn non-circular outline (the closed polygon of ``shape.point``).
+OUTLINE_SAMPLES = 361
+
+
+def _outline(shape: Shape, cx: float, cy: float, n: int = OUTLINE_SAMPLES) -> np.ndarray:
+    """``(n, 2)`` boundary points of ``shape`` about ``(cx, cy)``, counter-clockwise from the
+    lowest point (``t`` from 0 to ``2 pi``, the last point repeating the first)."""
+    px, py = shape.point(np.linspace(0.0, 2.0 * np.pi, n), cx, cy)
+    return np.column_stack([px, py])
+
+
+def draw_object(ax: Axes, cx: float, cy: float, r: float | Shape, *, alpha: float = 0.85,
                 zorder: int = 2) -> None:
-    """Draw the circular object with its centre marked."""
-    ax.add_patch(Circle((cx, cy), r, fc=COLORS["object"], ec=COLORS["object_edge"], lw=1.2,
-                        alpha=alpha, zorder=zorder))
+    """Draw the object with its centre marked: a circle of radius ``r`` (a float or a
+    :class:`~grasplib.shapes.Circle`), or the outline of any other shape sampled at
+    :data:`OUTLINE_SAMPLES` boundary points (same colours and line)."""
+    r = _plain_object(r)
+    style = {"fc": COLORS["object"], "ec": COLORS["object_edge"], "lw": 1.2, "alpha": alpha,
+             "zorder": zorder}
+    if isinstance(r, Shape):
+        ax.add_patch(Polygon(_outline(r, cx, cy), closed=True, **style))
+    else:
+        ax.add_patch(Circle((cx, cy), r, **style))
     ax.plot([cx], [cy], "+", color=COLORS["object_edge"], ms=6, zorder=zorder + 1)
 
 
@@ -274,12 +354,14 @@ def _arrow(ax: Axes, x: float, y: float, dx: float, dy: float, color: str, lw: f
 def draw_forces(ax: Axes, s: State, scale: float, *, components: bool = True) -> None:
     """Arrows of the contact force on the finger at ``s``: normal, friction and resultant.
 
-    The object pushes along its outward normal ``n_f = (sin a, -cos a)`` with ``f_N``; the
-    friction force on the finger is ``-f_T t`` with ``t = (cos a, sin a)``. ``scale`` converts a
+    The object pushes along its outward normal ``n_f = (sin nu, -cos nu)`` with ``f_N``; the
+    friction force on the finger is ``-f_T t`` with ``t = (cos nu, sin nu)``. ``nu`` is the
+    normal angle ``s.nu`` (on a circle the contact angle ``s.alpha``). ``scale`` converts a
     normalised force into a drawn length.
     """
-    nx, ny = math.sin(s.alpha), -math.cos(s.alpha)
-    tx, ty = math.cos(s.alpha), math.sin(s.alpha)
+    nu = s.alpha if math.isnan(s.nu) else s.nu
+    nx, ny = math.sin(nu), -math.cos(nu)
+    tx, ty = math.cos(nu), math.sin(nu)
     fx, fy = s.f_N * nx - s.f_T * tx, s.f_N * ny - s.f_T * ty
     if components:
         _arrow(ax, s.px, s.py, scale * s.f_N * nx, scale * s.f_N * ny, COLORS["normal"], 1.5)
@@ -293,12 +375,22 @@ def draw_enclosure(ax: Axes, s: State, alpha_tip: float) -> bool:
     ``alpha_tip`` is the angle (radians) of the second point of this finger on the circle. The
     other finger's contacts are the mirror images about the vertical through the centre. Returns
     whether the four points enclose more than 180 degrees (``alpha_1 < 90 < alpha_T``).
+
+    For another shape ``s.r``, ``alpha_tip`` is the direction of the second point seen from the
+    centre (``atan2(x - cx, cy - y)``, as for the circle); the test compares the outward normal
+    angles instead (``q1`` at the link-1 point, the normal where that ray leaves the shape), as
+    :func:`grasplib.contact.enclosure_angles` does, and the points and gaps are drawn at the
+    boundary points with those normals.
     """
     # the verdict of the engine's test, from the tip's angle (a point at that angle)
+    shape = _plain_object(s.r)
     a1, at, ok = C.enclosure_angles(s.q1, s.cx + math.sin(alpha_tip), s.cy - math.cos(alpha_tip),
-                                    s.cx, s.cy)
+                                    s.cx, s.cy, shape if isinstance(shape, Shape) else None)
     a1, at, ok = float(a1), float(at), bool(ok)
-    r = s.r
+    if isinstance(shape, Shape):
+        _draw_enclosure_shape(ax, shape, s.cx, s.cy, a1, at, ok)
+        return ok
+    r = shape
     pts = [a1, at, -a1, -at]
     for a in pts:
         ax.plot(s.cx + r * math.sin(a), s.cy - r * math.cos(a), "o", ms=7, mfc="white",
@@ -314,31 +406,54 @@ def draw_enclosure(ax: Axes, s: State, alpha_tip: float) -> bool:
     return ok
 
 
+def _draw_enclosure_shape(ax: Axes, shape: Shape, cx: float, cy: float, nu1: float,
+                          nu_t: float, ok: bool) -> None:
+    """The enclosure marks on a shape: the four points of normal angles ``+-nu1, +-nu_t`` and
+    the two gaps between them, drawn outside the boundary (offset along the normal by 7.5 % of
+    the smaller half size, as the circle's arcs are)."""
+    for nu in (nu1, nu_t, -nu1, -nu_t):
+        px, py = shape.point(shape.param_of_normal(nu), cx, cy)
+        ax.plot(float(px), float(py), "o", ms=7, mfc="white", mec="k", mew=1.5, zorder=7)
+    gap_color = "#1e8449" if ok else "#c0392b"
+    off = 0.075 * min(object_extents(shape))
+    for lo, hi in ((-nu1, nu1), (nu_t, 2 * math.pi - nu_t)):
+        t_lo, t_hi = shape.param_of_normal(lo), shape.param_of_normal(hi)
+        t_hi = t_lo + (t_hi - t_lo) % (2 * math.pi)
+        t = np.linspace(t_lo, t_hi, 121)
+        px, py = shape.point(t, cx, cy)
+        nu = shape.normal_angle(t)
+        ax.plot(px + off * np.sin(nu), py - off * np.cos(nu), "-", color=gap_color, lw=3,
+                zorder=6, solid_capstyle="butt")
+
+
 # --------------------------------------------------------------------------- scenes
 
 
-def scene_limits(finger: Finger, r: float, x_c: float, center_y: Sequence[float],
+def scene_limits(finger: Finger, r: float | Shape, x_c: float, center_y: Sequence[float],
                  mirror: bool = True, history: History | None = None,
                  ) -> tuple[tuple[float, float], tuple[float, float]]:
     """Axis limits (units of ``l``) that show the finger, its mirror and the object throughout.
 
-    With ``history`` the deflected finger of every recorded state is kept in view as well.
+    ``r`` (a circle's radius or a shape) and ``x_c`` are in the unit of ``finger.length``;
+    ``center_y`` in units of ``l``. With ``history`` the deflected finger of every recorded
+    state is kept in view as well.
     """
     ln = finger.length
     xb, yb = finger.x_box / ln, finger.y_box / ln
-    r_n, xc = r / ln, x_c / ln
+    hw, hh = object_extents(r)
+    r_n, h_n, xc = hw / ln, hh / ln, x_c / ln
     cy = np.asarray(center_y, dtype=float)
-    cy = cy[np.isfinite(cy)] if cy.size else np.array([yb + r_n])
+    cy = cy[np.isfinite(cy)] if cy.size else np.array([yb + h_n])
     if cy.size == 0:
-        cy = np.array([yb + r_n])
-    x_max, y_max = max(xb, 1.0, xc + r_n), max(yb, 1.0, cy.max() + r_n)
+        cy = np.array([yb + h_n])
+    x_max, y_max = max(xb, 1.0, xc + r_n), max(yb, 1.0, cy.max() + h_n)
     if history is not None and len(history):
         q1 = np.radians(finger.phi1 + history.theta1)
         q2 = q1 + np.radians(finger.phi2 + history.theta2)
         tx, ty = np.cos(q1) + np.cos(q2), np.sin(q1) + np.sin(q2)
         x_max, y_max = max(x_max, tx.max(), 1.0), max(y_max, ty.max())
     x_lo = -max(xb, 0.3) - 0.15 if mirror else min(-0.2, xc - r_n - 0.1)
-    y_lo = min(-0.3, cy.min() - r_n - 0.1)
+    y_lo = min(-0.3, cy.min() - h_n - 0.1)
     return (x_lo, x_max + 0.15), (y_lo, y_max + 0.15)
 
 
@@ -464,9 +579,11 @@ def plot_traces(grasp: Grasp, axes: Sequence[Axes] | None = None,
 
     ``quantities`` picks the panels: ``'theta'`` (deflections, degrees), ``'force'``
     (``f_N``, ``|f_T|``, ``f_R``), ``'ratio'`` (``|f_T| / f_N`` against ``mu``), ``'alpha'``
-    (contact angle). ``marker_y`` draws a vertical line at that travel.
+    (contact angle; the boundary parameter ``t`` of a non-circular object). ``marker_y``
+    draws a vertical line at that travel.
     """
     h = grasp.history
+    on_circle = not isinstance(_plain_object(grasp.r), Shape)
     if axes is None:
         fig, axes = plt.subplots(len(quantities), 1, figsize=(6, 1.9 * len(quantities)),
                                  sharex=True, constrained_layout=True)
@@ -490,8 +607,9 @@ def plot_traces(grasp: Grasp, axes: Sequence[Axes] | None = None,
             ax.axhline(grasp.finger.mu, color="k", ls=":", label=r"$\mu$")
             ax.set_ylabel("friction use")
         elif q == "alpha":
-            ax.plot(h.y, h.alpha, color=COLORS["object_edge"], label=r"$\alpha$")
-            ax.set_ylabel(r"$\alpha$ (deg)")
+            sym = r"$\alpha$" if on_circle else r"$t$"
+            ax.plot(h.y, h.alpha, color=COLORS["object_edge"], label=sym)
+            ax.set_ylabel(f"{sym} (deg)")
         else:
             raise ValueError(f"unknown quantity {q!r}")
         if marker_y is not None:
@@ -717,7 +835,7 @@ def _grasp_title(grasp: Grasp, narrow: bool = False) -> str:
     f = grasp.finger
     design = (rf"$\varphi_1$ = {f.phi1:g}°, $\varphi_2$ = {f.phi2:g}°, "
               rf"$k_1/k_2$ = {f.k_ratio:g}, $\mu$ = {f.mu:g}")
-    obj = rf"$r$ = {grasp.r / f.length:.3g} $l$, $x_c$ = {grasp.x_c / f.length:.3g} $l$"
+    obj = f"{object_label(grasp.r, f.length)}, " rf"$x_c$ = {grasp.x_c / f.length:.3g} $l$"
     outcome = f"outcome: {OUTCOME_LABELS.get(grasp.outcome, grasp.outcome)}"
     if narrow:
         return f"{design}\n{obj}\n{outcome}"
@@ -868,18 +986,20 @@ def explorer_html(axes: Sequence[tuple[str, Sequence[float], str]],
 
 def _grasp_explorer_frame(case, dpi: int) -> bytes:
     """Final state of ``case.shown`` above the outcome strip of ``case.grasp_range``."""
-    finger, r, gr, g = case.finger, case.r, case.grasp_range, case.shown
+    finger, gr, g = case.finger, case.grasp_range, case.shown
+    obj = _object_in(case.r, finger.length)
+    r, h = object_extents(obj)
     fig = plt.figure(figsize=(5.2, 4.8), dpi=dpi)
     gs = fig.add_gridspec(2, 1, height_ratios=[4.2, 1.0], hspace=0.4, left=0.03, right=0.97,
                           top=0.88, bottom=0.1)
     ax = fig.add_subplot(gs[0])
     ax_s = fig.add_subplot(gs[1])
-    limits = ((-1.05 * (2 + r), 2.0 + 2 * r), (-0.35, 2.1 + 2 * r))
+    limits = ((-1.05 * (2 + r), 2.0 + 2 * r), (-0.35, 2.1 + 2 * h))
     if len(g.history):
         draw_state(ax, g, -1, limits=limits, title=False)
     else:
         draw_scene(ax, finger)
-        draw_object(ax, case.x_show, finger.y_box + r, r)
+        draw_object(ax, case.x_show, finger.y_box / finger.length + h, obj)
         ax.set_xlim(*limits[0])
         ax.set_ylim(*limits[1])
     ax.set_title(rf"$\varphi_1$ = {finger.phi1:g}°, $\varphi_2$ = {finger.phi2:g}°:  "
@@ -902,13 +1022,16 @@ def grasp_explorer_html(cases: Mapping[tuple[float, float], object], dpi: int = 
     """
     phi1_values = list(dict.fromkeys(k[0] for k in cases))
     phi2_values = list(dict.fromkeys(k[1] for k in cases))
-    r = next(iter(cases.values())).r
+    case0 = next(iter(cases.values()))
+    r = _plain_object(case0.r)
+    what = (f"an object of radius {r:g} l" if not isinstance(r, Shape)
+            else "the " + object_label(r, case0.finger.length, tex=False))
     return explorer_html(
         [("φ1", phi1_values, "deg"), ("φ2", phi2_values, "deg")],
         lambda a, b: _grasp_explorer_frame(cases[float(a), float(b)], dpi),
         width=width,
         alt=f"Final state of the grasp at the largest successful offset, and the outcome at "
-            f"every offset, for an object of radius {r:g} l and the rest angles chosen with "
+            f"every offset, for {what} and the rest angles chosen with "
             f"the sliders below",
     )
 
