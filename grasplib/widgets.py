@@ -23,6 +23,7 @@ from matplotlib.patches import Rectangle
 
 from . import plots
 from .geometry import Finger
+from .shapes import Ellipse, Shape, Superellipse
 from .simulate import Options, simulate
 
 __all__ = ["GraspExplorer", "KinematicsExplorer", "grasp_explorer", "kinematics_explorer",
@@ -37,8 +38,30 @@ def _render(fig: Figure, dpi: int) -> bytes:
     return buf.getvalue()
 
 
+#: Objects offered by :class:`GraspExplorer` (the values of its shape selector).
+SHAPES = ("circle", "ellipse", "superellipse")
+#: Range of the explorer's aspect slider ``b / a`` and exponent slider ``n``.
+ASPECT_RANGE = (1.0 / 3.0, 3.0)
+EXPONENT_RANGE = (2.0, 8.0)
+
+
+def explorer_object(shape: str, r: float, aspect: float = 1.0, n: float = 4.0) -> float | Shape:
+    """The object :class:`GraspExplorer` simulates: the circle's radius ``r`` (a float), or the
+    ellipse / superellipse of the same half-width, ``a = r`` and ``b = aspect * r`` (the size
+    slider keeps the object's width; ``aspect`` and ``n`` are ignored where they do not
+    apply)."""
+    if shape == "circle":
+        return float(r)
+    if shape == "ellipse":
+        return Ellipse(r, aspect * r)
+    if shape == "superellipse":
+        return Superellipse(r, aspect * r, n)
+    raise ValueError(f"shape must be one of {SHAPES}, got {shape!r}")
+
+
 class GraspExplorer:
-    """Sliders for ``phi1, phi2, k1/k2, r, x_c, mu`` and the travel ``y`` of one grasp.
+    """Sliders for ``phi1, phi2, k1/k2, r, x_c, mu``, the object's shape and the travel ``y``
+    of one grasp.
 
     Parameters
     ----------
@@ -47,9 +70,17 @@ class GraspExplorer:
     k_ratio : float
         Initial stiffness ratio ``k1 / k2``.
     r, x_c : float
-        Initial object radius and offset (units of ``l``).
+        Initial object size and offset (units of ``l``): the circle's radius, or the
+        half-width ``a`` of an ellipse or superellipse (see :func:`explorer_object`).
     mu : float
         Initial friction coefficient.
+    shape : {'circle', 'ellipse', 'superellipse'}
+        Initial object (the shape selector).
+    aspect : float
+        Initial aspect ``b / a`` of the ellipse and superellipse (1/3 to 3; the slider is
+        shown only for those).
+    n : float
+        Initial superellipse exponent (2 to 8; shown only for the superellipse).
     options : Options, optional
         Modelling choices passed to :func:`grasplib.simulate`.
     traces : bool
@@ -67,13 +98,15 @@ class GraspExplorer:
     n_simulations : int
         How many times :func:`grasplib.simulate` has been called (one per parameter change).
     sliders : dict
-        The parameter sliders by name, plus ``'y'`` for the travel.
+        The parameter controls by name: the sliders, ``'shape'`` (a dropdown), ``'aspect'``,
+        ``'n'`` and ``'y'`` for the travel. :meth:`set` accepts the same names.
     widget : ipywidgets.Widget
         The assembled explorer (displaying the object displays it).
     """
 
     def __init__(self, phi1: float = 25.0, phi2: float = 45.0, k_ratio: float = 0.1,
                  r: float = 0.5, x_c: float = 0.5, mu: float = 2.0, *,
+                 shape: str = "circle", aspect: float = 0.5, n: float = 4.0,
                  options: Options | None = None, traces: bool = True, dpi: int = 80) -> None:
         import ipywidgets as w
 
@@ -83,6 +116,7 @@ class GraspExplorer:
         self.n_simulations = 0
         self.index = 0
         self._busy = False
+        self._inputs = None
         lay = w.Layout(width="98%")
         style = {"description_width": "70px"}
 
@@ -100,6 +134,15 @@ class GraspExplorer:
             "r": fs("r / l", r, 0.05, 1.5, 0.01),
             "x_c": fs("x_c / l", x_c, 0.0, 2.5, 0.01),
             "mu": fs("μ", mu, 0.0, 3.0, 0.05),
+            "shape": w.Dropdown(options=list(SHAPES), value=shape, description="object",
+                                layout=lay, style=style),
+            "aspect": w.FloatLogSlider(value=aspect, base=10, min=math.log10(ASPECT_RANGE[0]),
+                                       max=math.log10(ASPECT_RANGE[1]),
+                                       step=math.log10(ASPECT_RANGE[1]) / 50,
+                                       description="b / a", continuous_update=False,
+                                       readout_format=".2f", layout=w.Layout(width="98%"),
+                                       style=style),
+            "n": fs("n", n, *EXPONENT_RANGE, 0.1, ".1f"),
             "y": w.FloatSlider(value=0.0, min=0.0, max=1.0, step=0.001, description="travel y",
                                continuous_update=True, readout_format=".3f", layout=lay,
                                style=style),
@@ -107,11 +150,16 @@ class GraspExplorer:
         self.image = w.Image(format="png", layout=w.Layout(width="49%"))
         self.trace_image = w.Image(format="png", layout=w.Layout(width="49%"))
         self.status = w.HTML()
+        self.sliders["n"].layout = w.Layout(width="98%")  # its own layout: hidden alone
         for name, s in self.sliders.items():
             s.observe(self._on_travel if name == "y" else self._on_param, names="value")
+        self.sliders["shape"].observe(lambda change: self._show_shape_controls(),
+                                      names="value")
+        self._show_shape_controls()
         left = w.VBox([self.sliders[k] for k in ("phi1", "phi2", "k_ratio", "mu")],
                       layout=w.Layout(width="50%"))
-        right = w.VBox([self.sliders[k] for k in ("r", "x_c")], layout=w.Layout(width="50%"))
+        right = w.VBox([self.sliders[k] for k in ("r", "x_c", "shape", "aspect", "n")],
+                       layout=w.Layout(width="50%"))
         pictures = [self.image, self.trace_image] if traces else [self.image]
         self.widget = w.VBox([w.HBox([left, right]), self.sliders["y"], self.status,
                               w.HBox(pictures)])
@@ -124,8 +172,24 @@ class GraspExplorer:
         s = self.sliders
         return Finger(s["phi1"].value, s["phi2"].value, s["k_ratio"].value, s["mu"].value)
 
-    def set(self, **values: float) -> None:
-        """Set several sliders at once (one simulation), e.g. ``set(phi1=40, x_c=0.7)``."""
+    @property
+    def object(self) -> float | Shape:
+        """The object described by the current controls (see :func:`explorer_object`)."""
+        s = self.sliders
+        return explorer_object(s["shape"].value, s["r"].value, s["aspect"].value,
+                               s["n"].value)
+
+    def _show_shape_controls(self) -> None:
+        """Show and enable the aspect and exponent sliders only where they apply."""
+        shape = self.sliders["shape"].value
+        for name, used in (("aspect", shape != "circle"), ("n", shape == "superellipse")):
+            slider = self.sliders[name]
+            slider.disabled = not used
+            slider.layout.display = None if used else "none"
+
+    def set(self, **values: Any) -> None:
+        """Set several controls at once (one simulation), e.g. ``set(phi1=40, x_c=0.7)`` or
+        ``set(shape="ellipse", aspect=0.5)``."""
         self._busy = True
         try:
             for k, v in values.items():
@@ -139,7 +203,15 @@ class GraspExplorer:
 
     def _simulate(self) -> None:
         s = self.sliders
-        self.grasp = simulate(self.finger, s["r"].value, s["x_c"].value, self.options)
+        shape = s["shape"].value
+        inputs = tuple(s[k].value for k in ("phi1", "phi2", "k_ratio", "mu", "r", "x_c",
+                                             "shape"))
+        inputs += (s["aspect"].value if shape != "circle" else None,
+                   s["n"].value if shape == "superellipse" else None)
+        if inputs == self._inputs:  # e.g. the aspect of a circle: the same grasp
+            return
+        self.grasp = simulate(self.finger, self.object, s["x_c"].value, self.options)
+        self._inputs = inputs
         self.n_simulations += 1
         h = self.grasp.history
         y_end = float(h.y[-1]) if len(h) else 0.0
@@ -177,17 +249,21 @@ class GraspExplorer:
         fig.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=0.99)
         if len(h) == 0:
             plots.draw_scene(ax, g.finger)
-            r_n, x_n = g.r / g.finger.length, g.x_c / g.finger.length
-            y_top = g.finger.y_box / g.finger.length + r_n
-            plots.draw_object(ax, x_n, y_top, r_n)
+            ln = g.finger.length
+            obj = g.r / ln if not isinstance(g.r, Shape) else g.r.scaled(1.0 / ln)
+            x_n = g.x_c / ln
+            y_top = g.finger.y_box / ln + plots.object_extents(obj)[1]
+            plots.draw_object(ax, x_n, y_top, obj)
             lim = plots.scene_limits(g.finger, g.r, g.x_c, [y_top])
             ax.set_xlim(*lim[0])
             ax.set_ylim(*lim[1])
         else:
             plots.draw_state(ax, g, self.index)
         self.image.value = _render(fig, self.dpi)
+        what = "" if not isinstance(g.r, Shape) else (
+            f"{plots.object_label(g.r, g.finger.length, tex=False)}: ")
         self.status.value = (
-            f"<b>{plots.OUTCOME_LABELS.get(g.outcome, g.outcome)}</b> &nbsp; first contact: "
+            f"{what}<b>{plots.OUTCOME_LABELS.get(g.outcome, g.outcome)}</b> &nbsp; first contact: "
             f"{g.first_contact}; peak force f<sub>R</sub> l/k<sub>T</sub> = {g.max_force:.3g}; "
             f"{len(h)} recorded states"
         )
