@@ -25,6 +25,7 @@ parts:
       - file: book/10_intuitive_configurations
       - file: book/11_open_questions
       - file: book/13_design
+      - file: book/14_beyond_circles
   - caption: Reference
     chapters:
       - file: book/api

@@ -201,11 +201,15 @@ def shape_verdicts(family: str, values: Sequence[float], *, r: float = 0.5,
     object (the best of the ``phi_step`` grid and of the designs themselves)."""
     designs = dict(NAMED if designs is None else designs)
     objects = family_objects(family, values, r)
-    best = best_design(objects, phi_step=phi_step, k_ratio=k_ratio, mu=mu, dx=dx)
-    x = range_grid(list(designs.values()), objects, k_ratio=k_ratio, mu=mu, dx=dx)
+    phi = np.arange(0.0, 90.0 + 1e-9, check_positive("phi_step", phi_step, hi=90.0))
+    grid = [(float(a), float(b)) for a in phi for b in phi]
+    # the grid and the named designs in one batch per object class
+    x_all = range_grid(grid + list(designs.values()), objects, k_ratio=k_ratio, mu=mu, dx=dx)
+    x = x_all[len(grid):]
     out = []
-    for j, (v, obj, b) in enumerate(zip(values, objects, best, strict=True)):
-        top, top_phi = b.x_c_max, (b.phi1, b.phi2)
+    for j, (v, obj) in enumerate(zip(values, objects, strict=True)):
+        i, k = plateau_centre(x_all[:len(grid), j].reshape(phi.size, phi.size))
+        top, top_phi = float(x_all[i * phi.size + k, j]), (float(phi[i]), float(phi[k]))
         i_best = int(np.nanargmax(x[:, j]))
         if x[i_best, j] > top:
             top, top_phi = float(x[i_best, j]), tuple(designs.values())[i_best]
