@@ -406,6 +406,12 @@ class _Oval(Shape):
         out = out.reshape(shp)
         return out[()] if out.ndim == 0 else out
 
+    def _sample_points(self, tk, cx=0.0, cy=0.0):
+        """Boundary points of the (flat) batch at the sample parameters ``tk`` (a row), as
+        arrays of shape ``(batch, samples)``; ``cx``, ``cy`` are scalars or per-element."""
+        return self._column().point(tk[None, :], np.asarray(cx)[..., None],
+                                    np.asarray(cy)[..., None])
+
     def _nan_in(self, *flat):
         bad = np.zeros(flat[0].shape, dtype=bool)
         for x in (*flat, *(v for _, v in self._params())):
@@ -443,7 +449,7 @@ class _Oval(Shape):
             return f
 
         with np.errstate(all="ignore"):
-            px, py = fs._column().point(tk[None, :], cx[:, None], cy[:, None])
+            px, py = fs._sample_points(tk, cx, cy)
             fk = np.hypot(px - ox[:, None], py - oy[:, None]) - rr[:, None]
             f_next, f_prev = np.roll(fk, -1, axis=1), np.roll(fk, 1, axis=1)
             # sign changes between neighbouring samples
@@ -621,8 +627,13 @@ class Ellipse(_Oval):
 
 
 def _spow(x, p):
-    """``sign(x) |x|^p``."""
-    return np.sign(x) * np.abs(x) ** p
+    """``sign(x) |x|^p`` (for ``p > 0``; as ``copysign``, one operation fewer)."""
+    return np.copysign(np.abs(x) ** p, x)
+
+
+#: Maximum iterations of the safeguarded Newton solve of :meth:`Superellipse.tangent_from`
+#: (about 4 are used from the ellipse's closed form; the bracket halves on any other step).
+TANGENT_ITERATIONS = 60
 
 
 @dataclass(frozen=True)
@@ -695,6 +706,13 @@ class Superellipse(_Oval):
         f = np.asarray(factor, dtype=float)
         return Superellipse(self.a * f, self.b * f, self.n)
 
+    def take(self, idx) -> Superellipse:  # the engine's hot path: no dict of parameters
+        obj = object.__new__(type(self))
+        for k in ("a", "b", "n"):
+            v = getattr(self, k)
+            object.__setattr__(obj, k, v[idx] if np.ndim(v) else v)
+        return obj
+
     @property
     def area(self):
         """Area ``4 a b Gamma(1 + 1/n)^2 / Gamma(1 + 2/n)`` (length squared)."""
@@ -708,12 +726,28 @@ class Superellipse(_Oval):
         g = self._g(s, c)
         return cx + self.a * g * s, cy - self.b * g * c
 
+    def _sample_points(self, tk, cx=0.0, cy=0.0):
+        """As :meth:`_Oval._sample_points`; where the batch has one exponent ``n`` the
+        factor ``g`` is computed once per sample, not once per element and sample (the same
+        numbers: the products are formed in the order of :meth:`point`)."""
+        n = np.asarray(self.n)
+        if n.size == 0 or not np.all(n == n.flat[0]):
+            return super()._sample_points(tk, cx, cy)
+        n = float(n.flat[0])
+        s, c = np.sin(tk), np.cos(tk)
+        g = (np.abs(s) ** n + np.abs(c) ** n) ** (-1.0 / n)
+        a, b = np.asarray(self.a)[..., None], np.asarray(self.b)[..., None]
+        return (np.asarray(cx)[..., None] + a * g * s, np.asarray(cy)[..., None] - b * g * c)
+
     def tangent(self, t):
         """``g' = -g^(n+1) sin t cos t (|sin t|^(n-2) - |cos t|^(n-2))``, then the product
-        rule."""
+        rule; ``|sin t|^n = |sin t|^(n-2) sin^2 t`` and ``g^(n+1) = g / (|sin t|^n +
+        |cos t|^n)``, so three powers in all."""
         s, c, n = np.sin(t), np.cos(t), self.n
-        g = self._g(s, c)
-        dg = -g ** (n + 1.0) * s * c * (np.abs(s) ** (n - 2.0) - np.abs(c) ** (n - 2.0))
+        ps, pc = np.abs(s) ** (n - 2.0), np.abs(c) ** (n - 2.0)
+        sum_n = ps * (s * s) + pc * (c * c)
+        g = sum_n ** (-1.0 / n)
+        dg = -(g / sum_n) * s * c * (ps - pc)
         return self.a * (dg * s + g * c), self.b * (g * s - dg * c)
 
     def normal_angle(self, t):
@@ -743,57 +777,162 @@ class Superellipse(_Oval):
             return -self.b * (1.0 - np.abs(x / self.a) ** self.n) ** (1.0 / self.n)
 
     def tangent_from(self, jx, jy, cx, cy):
-        """Root in ``t`` of ``(P(t) - J) x P'(t)`` (Ridders). For ``J`` outside, with
-        ``t0 = param_of_point(J)`` the ray from ``C`` through ``J``, the cross product is
-        ``< 0`` at ``t0`` and ``> 0`` at ``t0 + pi`` (central symmetry) and changes sign
-        once in between, at the tangency with the shape on the left (the angle of
-        ``P - J`` seen from ``J`` is smallest there). The parameter is then taken on the
-        ellipse's branch (within ``pi/2`` of the scaled direction ``J -> C``)."""
+        """Root in the line's normal angle ``q`` of the support condition
+        ``H(q) = h(q) - (J - C) . n(q)`` (``h`` the support function, ``n = (sin q, -cos q)``):
+        the line through ``J`` with normal ``n`` touches the shape where it vanishes. Its
+        derivative is ``H'(q) = (P*(q) - J) . (cos q, sin q)``, the signed distance from
+        ``J`` to the support point ``P*`` along the line, so Newton's step is closed form
+        (the support point and value by :meth:`_support_parts`). For ``J`` outside, with
+        ``nu0`` the normal angle at the boundary point on the ray from ``C`` through ``J``,
+        ``H(nu0) = (1 - gauge(J)) h(nu0) <= 0`` and ``H(nu0 + pi) > 0``, and ``H`` changes
+        sign once in between, at the tangency with the shape on the left. Newton starts
+        from the tangent of the ellipse with the same ``a``, ``b`` (the midpoint where that
+        is undefined) and keeps the sign-change bracket: a step that would leave it is
+        replaced by bisection. An element stops when the step is within ``1e-15 + 4e-16
+        |q|``, when ``H`` is at its round-off level, or when its bracket is that small
+        (:data:`TANGENT_ITERATIONS` at most; about 4 in practice). The parameter is the
+        support point's, taken on the ellipse's branch (within ``pi/2`` of the scaled
+        direction ``J -> C``), and ``q`` is recomputed from it as the normal angle there."""
         shp, fs, (jx, jy, cx, cy) = self._flatten(jx, jy, cx, cy)
-
-        def cross(t):
-            px, py = fs.point(t, cx, cy)
-            tx, ty = fs.tangent(t)
-            return (px - jx) * ty - (py - jy) * tx
-
+        a, b = fs.a, fs.b
         with np.errstate(all="ignore"):
+            dx, dy = jx - cx, jy - cy
             outside = fs.gauge(jx, jy, cx, cy) >= 1.0
-            t0 = np.where(outside, fs.param_of_point(jx, jy, cx, cy), np.nan)
-            lo, hi = t0, t0 + np.pi
-            t = _ridders(cross, lo, hi, np.minimum(cross(lo), 0.0),
-                         np.maximum(cross(hi), 0.0), atol=1e-15)
-            ref = np.arctan2((cy - jy) / fs.b, (cx - jx) / fs.a)
-            t = np.where(outside, _near(t, ref), np.nan)
+            lo = fs.normal_angle(np.where(outside, fs.param_of_point(jx, jy, cx, cy), np.nan))
+            hi = lo + np.pi
+            # the ellipse's tangent (Ellipse.tangent_from) as the first estimate
+            ex, ey = -dx / a, -dy / b
+            te = np.arctan2(ey, ex) - np.arcsin(1.0 / np.hypot(ex, ey))
+            q = _near(np.arctan2(b * np.sin(te), a * np.cos(te)), lo + 0.5 * np.pi)
+            q = np.where((q > lo) & (q < hi), q, 0.5 * (lo + hi))
+            done = np.isnan(q)
+            for _ in range(TANGENT_ITERATIONS):
+                c, sn = np.cos(q), np.sin(q)
+                x, y, h = fs._support_parts(sn, c)
+                dot = dx * sn - dy * c
+                res = h - dot
+                slope = (x - dx) * c + (y - dy) * sn
+                neg = res < 0.0
+                lo, hi = np.where(neg, q, lo), np.where(neg, hi, q)
+                qn = q - res / slope
+                qn = np.where((qn >= lo) & (qn <= hi), qn, 0.5 * (lo + hi))
+                tol = 1e-15 + 4e-16 * np.abs(q)
+                noise = np.abs(res) <= 4e-16 * (h + np.abs(dx * sn) + np.abs(dy * c))
+                stop = noise | (np.abs(qn - q) <= tol) | (hi - lo <= tol)
+                q = np.where(done | noise, q, qn)
+                done |= stop
+                if done.all():
+                    break
+            ref = np.arctan2(-dy / b, -dx / a)
+            t = np.where(outside, _near(fs.param_of_normal(q), ref), np.nan)
             px, py = fs.point(t, cx, cy)
             s = np.hypot(px - jx, py - jy)
             q = fs.normal_angle(t)
         return tuple(self._unflatten(x, shp) for x in (q, s, t))
 
+    def _second_derivs(self, t):
+        """``(X, Y, X', Y', X'', Y'')``: :meth:`point` relative to ``C``, :meth:`tangent` and
+        the second derivative. With ``P = |sin t|^n + |cos t|^n``, ``w = sin t cos t
+        (|sin t|^(n-2) - |cos t|^(n-2))`` (so ``P' = n w`` and ``g' = -g w / P``),
+        ``w' = (cos^2 t - sin^2 t)(|sin t|^(n-2) - |cos t|^(n-2)) + (n - 2)(|sin t|^(n-2)
+        cos^2 t + |cos t|^(n-2) sin^2 t)`` and ``g'' = (n + 1) g w^2 / P^2 - g w' / P``
+        (every term bounded for ``n >= 2``)."""
+        s, c, n = np.sin(t), np.cos(t), self.n
+        ps, pc = np.abs(s) ** (n - 2.0), np.abs(c) ** (n - 2.0)
+        ss, cc = s * s, c * c
+        total = ps * ss + pc * cc
+        g = total ** (-1.0 / n)
+        w = s * c * (ps - pc)
+        dw = (cc - ss) * (ps - pc) + (n - 2.0) * (ps * cc + pc * ss)
+        r = w / total
+        dg = -g * r
+        d2g = g * ((n + 1.0) * r * r - dw / total)
+        a, b = self.a, self.b
+        return (a * g * s, -b * g * c, a * (dg * s + g * c), b * (g * s - dg * c),
+                a * (d2g * s + 2.0 * dg * c - g * s), b * (2.0 * dg * s + g * c - d2g * c))
+
+    def _nearest_d2(self, x0, y0, t0, h, iterations=TANGENT_ITERATIONS):
+        """Smallest ``|Q(t) - P|^2`` near ``t0`` (``P = C + (x0, y0)``, ``t`` in ``[t0 - h,
+        t0 + h]``, a sampled local minimum): the root of ``f = (Q - P) . Q'`` where it turns
+        from negative to positive, by Newton's method (``f' = |Q'|^2 + (Q - P) . Q''``)
+        kept inside the sign-change bracket (bisection otherwise), stopped as
+        :meth:`tangent_from` is; golden section (:data:`GOLDEN_ITERATIONS`) for the elements
+        whose interval ends do not bracket a sign change. Returns the value there."""
+        lo, hi = t0 - h, t0 + h
+
+        def fdf(t):
+            x, y, dx, dy, ddx, ddy = self._second_derivs(t)
+            ex, ey = x - x0, y - y0
+            f = ex * dx + ey * dy
+            scale = (np.abs(x) + x0) * np.abs(dx) + (np.abs(y) + y0) * np.abs(dy)
+            return f, dx * dx + dy * dy + ex * ddx + ey * ddy, ex * ex + ey * ey, scale
+
+        f_lo, f_hi = fdf(lo)[0], fdf(hi)[0]
+        bracket = (f_lo <= 0.0) & (f_hi >= 0.0)
+        t = np.where(bracket, t0, np.nan)
+        done = ~bracket
+        for _ in range(iterations):
+            f, df, _, scale = fdf(t)
+            neg = f < 0.0
+            lo, hi = np.where(neg, t, lo), np.where(neg, hi, t)
+            tn = t - f / df
+            tn = np.where((tn >= lo) & (tn <= hi), tn, 0.5 * (lo + hi))
+            noise = np.abs(f) <= 4e-16 * scale
+            tol = 4e-16 * np.abs(t)
+            stop = noise | (np.abs(tn - t) <= tol) | (hi - lo <= tol)
+            t = np.where(done | noise, t, tn)
+            done |= stop
+            if done.all():
+                break
+        d2 = fdf(t)[2]
+        if not bracket.all():
+            i = np.nonzero(~bracket)[0]
+            sub, xs, ys = self.take(i), x0[i], y0[i]
+
+            def dist2(tt):
+                x, y = sub.point(tt)
+                return (x - xs) ** 2 + (y - ys) ** 2
+
+            d2[i] = _golden_min(dist2, t0[i] - h, t0[i] + h)[1]
+        return d2
+
+    def _support_parts(self, sin_nu, cos_nu):
+        """``(x, y, h)``: the support point ``P* - C`` of normal ``(sin nu, -cos nu)`` and
+        the support value ``h``. With ``A = (a |sin
+        nu|)^(1/(n-1))``, ``B = (b |cos nu|)^(1/(n-1))`` and ``S = A^n + B^n = a |sin nu| A +
+        b |cos nu| B``: ``P* - C = S^(-1/n) (a A sgn(sin nu), -b B sgn(cos nu))`` and
+        ``h = S^(1 - 1/n)`` (the point of :meth:`param_of_normal` and :meth:`support`)."""
+        n = self.n
+        au, bv = self.a * np.abs(sin_nu), self.b * np.abs(cos_nu)
+        m = 1.0 / (n - 1.0)
+        pa, pb = au ** m, bv ** m
+        total = pa * au + pb * bv
+        g = total ** (-1.0 / n)
+        h = total * g
+        return np.copysign(self.a * g * pa, sin_nu), -np.copysign(self.b * g * pb, cos_nu), h
+
     def distance(self, px, py, cx=0.0, cy=0.0):
         """Signed Euclidean distance. By the two mirror symmetries the nearest point is in
         the quadrant of ``P``; that quarter of the boundary is sampled at
         :data:`DISTANCE_SAMPLES` parameters (plus one beyond each axis) and every sampled
-        local minimum of ``|Q - P|^2`` is refined by golden section within its two sample
-        intervals (:data:`GOLDEN_ITERATIONS` steps); the smallest is kept. Outside the
-        shape the quarter has a single critical point; inside there may be up to three
-        (near the corners' centres of curvature), all refined."""
+        local minimum of ``|Q - P|^2`` is refined within its two sample intervals
+        (:meth:`_nearest_d2`: a safeguarded Newton root of ``(Q - P) . Q'``, golden section
+        where the ends do not bracket it); the smallest is kept. Outside the shape the
+        quarter has a single critical point; inside there may be up to three (near the
+        corners' centres of curvature), all refined."""
         shp, fs, (px, py, cx, cy) = self._flatten(px, py, cx, cy)
         x0, y0 = np.abs(px - cx), np.abs(py - cy)
         h = 0.5 * np.pi / DISTANCE_SAMPLES
         tk = 0.5 * np.pi + h * np.arange(-1, DISTANCE_SAMPLES + 2)
         with np.errstate(all="ignore"):
-            qx, qy = fs._column().point(tk[None, :])
+            qx, qy = fs._sample_points(tk)
             d2 = (qx - x0[:, None]) ** 2 + (qy - y0[:, None]) ** 2
             mid = d2[:, 1:-1]
             i, k = np.nonzero((mid <= d2[:, :-2]) & (mid <= d2[:, 2:]))
             k = k + 1
             sub, xs, ys = fs.take(i), x0[i], y0[i]
 
-            def f(t):
-                x, y = sub.point(t)
-                return (x - xs) ** 2 + (y - ys) ** 2
-
-            _, fmin = _golden_min(f, tk[k] - h, tk[k] + h)
+            fmin = sub._nearest_d2(xs, ys, tk[k], h)
             best = np.full(x0.shape, np.inf)
             np.minimum.at(best, i, np.minimum(fmin, d2[i, k]))
             d = np.sqrt(best)
