@@ -490,3 +490,17 @@ def test_constructors():
 def test_bad_input_names_the_parameter(call, error, match):
     with pytest.raises(error, match=match):
         call()
+
+
+@pytest.mark.parametrize("n", [2.0, 3.0, 6.0, 10.0])
+def test_superellipse_second_derivatives(n):
+    # the distance's Newton refinement uses P'' (closed form) with point and tangent
+    shape = Superellipse(0.7, 0.4, n)
+    t = np.linspace(-3.1, 3.1, 801)
+    x, y, dx, dy, ddx, ddy = shape._second_derivs(t)
+    np.testing.assert_allclose((x, y), shape.point(t), atol=1e-15)
+    np.testing.assert_allclose((dx, dy), shape.tangent(t), atol=1e-15)
+    h = 1e-6
+    (xp, yp), (xm, ym) = shape.tangent(t + h), shape.tangent(t - h)
+    np.testing.assert_allclose(ddx, (xp - xm) / (2 * h), atol=1e-6)
+    np.testing.assert_allclose(ddy, (yp - ym) / (2 * h), atol=1e-6)
