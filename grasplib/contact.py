@@ -698,14 +698,17 @@ def _eval_link2(p, y, aux, opts):
 
 
 def _link2_shape_state(p, y, z):
-    """Link 2 tangent to a general shape, in the unknowns ``z = (s, q2)``: the contact at
-    distance ``s`` from joint 2 and the link-2 angle. The contact is the support point of
-    normal angle ``q2``, so joint 2 lies at ``T - s u2``; returns ``(res, q1, T)`` with the
-    residuals ``(|J2| - l) / l`` and the joint-1 torque balance times ``s`` (``k2`` units, as
-    in :func:`_link2_state`: smooth through ``s = 0``)."""
-    s, q2 = z.T
+    """Link 2 tangent to a general shape, in the unknowns ``z = (s, t)``: the contact at
+    distance ``s`` from joint 2 and its boundary parameter. Link 2 is tangent there, so its
+    angle is the normal angle ``q2 = nu(t)`` and joint 2 lies at ``P(t) - s u2`` (``t``, not
+    ``q2``, is the unknown: on the flat side of a superellipse ``P`` hardly depends on
+    ``q2``). Returns ``(res, q1, q2)`` with the residuals ``(|J2| - l) / l`` and the joint-1
+    torque balance times ``s`` (``k2`` units, as in :func:`_link2_state`: smooth through
+    ``s = 0``)."""
+    s, t = z.T
     cy = p.y0 - y
-    tx, ty = p.shape.point(p.shape.param_of_normal(q2), p.xc, cy)
+    tx, ty = p.shape.point(t, p.xc, cy)
+    q2 = p.shape.normal_angle(t)
     j2x, j2y = tx - s * np.cos(q2), ty - s * np.sin(q2)
     q1 = np.arctan2(j2y, j2x)
     gamma = wrap_angle(q2 - q1)
@@ -713,24 +716,24 @@ def _link2_shape_state(p, y, z):
     lever = p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma)
     res = np.stack([(np.hypot(j2x, j2y) - p.l) / p.l,
                     (s * p.k1 * th1 - p.k2 * th2 * lever) / p.k2], axis=1)
-    return res, q1, (tx, ty)
+    return res, q1, q2
 
 
 def _eval_link2_shape(p, y, aux, opts):
-    """Link-2 contact on a general shape: 2-D Newton in ``(s, q2)`` from the last state
-    (``aux['u']`` holds ``s``); regular at joint 2 (``s = 0``) and, unlike the circle's
-    ``q1`` form, needs no second parameterisation."""
-    z0 = np.stack([aux["u"], aux["q2"]], axis=1)
+    """Link-2 contact on a general shape: 2-D Newton in ``(s, t)`` from the last state
+    (``aux['u']`` holds ``s``, the link-2 angle gives the start of ``t``); regular at joint 2
+    (``s = 0``) and, unlike the circle's ``q1`` form, needs no second parameterisation."""
+    z0 = np.stack([aux["u"], p.shape.param_of_normal(aux["q2"])], axis=1)
     z, ok = _newton_system(lambda zz, pp, yy: _link2_shape_state(pp, yy, zz)[0], p, y, z0)
-    s, q2 = z.T
-    _, q1, _ = _link2_shape_state(p, y, z)
+    s, t = z.T
+    _, q1, q2 = _link2_shape_state(p, y, z)
     cy = p.y0 - y
     # as the circle's s form: on entering link 2 and near joint 2 (aux['sigma'] = +-1) the
     # solution keeps joint 2 on its side of the line from the base to the object centre
     # (the other side is another equilibrium, not this one's continuation)
     br = elbow_branch(q1, p.xc, cy)
     other = (aux["sigma"] != 0.0) & (br != aux["sigma"])
-    s, q1, q2 = (np.where(other, np.nan, v) for v in (s, q1, q2))
+    s, q1, q2, t = (np.where(other, np.nan, v) for v in (s, q1, q2, t))
     fN = link2_normal_force(p, q1, q2, s)
     ok &= ~other & np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
     ev = np.zeros(y.shape, dtype=np.int8)
@@ -744,7 +747,7 @@ def _eval_link2_shape(p, y, aux, opts):
     px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
     margin = _margin((p.l - s) / p.l, s / p.l, two, lim, fN * p.l / p.k2)
-    return Eval(ok, s, q1, q2, px, py, p.shape.param_of_normal(q2), fN, p.mu * fN, fR, ev,
+    return Eval(ok, s, q1, q2, px, py, t, fN, p.mu * fN, fR, ev,
                 np.where(s < 0.05 * p.l, br, 0.0), margin)
 
 
