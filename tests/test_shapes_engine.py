@@ -115,18 +115,21 @@ def test_round_ellipse_and_superellipse_are_the_circle():
                                    atol=1e-9)
 
 
-@pytest.mark.parametrize("name", ["A", "B", "C", "D", "E", "F"])
-def test_round_ellipse_gives_the_table_rows(name):
-    """Tables 3 and 4 rows (grasp range and mean force) at r = 0.1, 0.5, 0.9 are the same
-    for the circle and for the round ellipse."""
-    f = Finger(*CONFIGURATIONS[name], 0.1, MU)
-    for r in RADII:
-        c, e = grasp_range(f, r), grasp_range(f, Ellipse(r, r))
-        assert e.x_c_max == c.x_c_max, (name, r)
-        assert np.array_equal(e.success, c.success), (name, r)
-        assert e.mean_force == pytest.approx(c.mean_force, rel=1e-3, abs=1e-9), (name, r)
-        # failures may differ in kind where the straight finger jams at its tip (one grasp)
-        assert np.count_nonzero(e.outcome != c.outcome) <= 2, (name, r)
+def test_round_ellipse_gives_the_table_rows():
+    """Tables 3 and 4 rows (grasp range and mean force) of A-F at r = 0.1, 0.5, 0.9 are the
+    same for the circle and for the round ellipse (each solved as one batch)."""
+    from grasplib.sweep import batch_ranges
+
+    cells = [(name, r) for name in "ABCDEF" for r in RADII]
+    fingers = [Finger(*CONFIGURATIONS[name], 0.1, MU) for name, _ in cells]
+    circles = batch_ranges(fingers, [r for _, r in cells])
+    ellipses = batch_ranges(fingers, [Ellipse(r, r) for _, r in cells])
+    for cell, c, e in zip(cells, circles, ellipses, strict=True):
+        assert e.x_c_max == c.x_c_max, cell
+        assert np.array_equal(e.success, c.success), cell
+        assert e.mean_force == pytest.approx(c.mean_force, rel=1e-3, abs=1e-9), cell
+        # failures may differ in kind where the straight finger jams at its tip
+        assert np.count_nonzero(e.outcome != c.outcome) <= 2, cell
 
 
 def test_superellipse_n2_is_the_ellipse():
