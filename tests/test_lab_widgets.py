@@ -83,6 +83,26 @@ def test_explorer_redraws_when_a_slider_moves(browser, lab, notebook):
             assert after != before, f"{notebook}: dragging {label!r} did not redraw the picture"
 
 
+def test_explorer_object_selector_switches_to_an_ellipse(browser, lab):
+    """Chapter 2: choose *ellipse* in the explorer's object menu: the aspect slider appears
+    and the picture is redrawn with the new object."""
+    with _notebook_page(browser, lab, "02_tip_contact.ipynb") as page:
+        explorer = page.locator(f"{lab_server.CURRENT_NOTEBOOK} .jp-OutputArea-output "
+                                ".jupyter-widgets.widget-vbox",
+                                has=page.locator(".widget-slider")).first
+        explorer.wait_for(timeout=30_000)
+        picture = explorer.locator("img").first
+        picture.wait_for(timeout=30_000)
+        aspect = explorer.locator(".widget-slider", has_text="b / a").first
+        assert not aspect.is_visible(), "the aspect slider shows for a circle"
+        before = picture.get_attribute("src")
+        explorer.locator(".widget-dropdown", has_text="object").locator("select").first \
+            .select_option("ellipse")
+        aspect.wait_for(state="visible", timeout=10_000)
+        after = _wait_for_redraw(page, picture, before, REDRAW_TIMEOUT_MS)
+        assert after != before, "choosing an ellipse did not redraw the picture"
+
+
 def test_design_explorer_reoptimises_on_demand(browser, lab):
     """Chapter 13: change the task with a slider, press *Optimise*: the picture is redrawn."""
     with _notebook_page(browser, lab, "13_design.ipynb") as page:
