@@ -26,7 +26,7 @@ import numpy as np
 
 from ._checks import check_choice, check_positive
 from .geometry import Finger
-from .shapes import Ellipse, Shape, Superellipse
+from .shapes import FAMILIES, Ellipse, Shape, ShapeFamily, Superellipse
 from .sweep import Sweep, batch_ranges
 from .tables import CONFIGURATIONS
 
@@ -34,28 +34,17 @@ __all__ = ["FAMILIES", "NAMED", "family_objects", "object_label", "PanelOptimum"
            "plateau_centre", "panel_optima", "optima_on_family", "range_grid", "BestDesign",
            "best_design", "ShapeVerdict", "shape_verdicts"]
 
-#: The families of objects (see the module docstring).
-FAMILIES = ("ellipse_area", "ellipse_width", "superellipse")
 #: The paper's named designs (phi1, phi2) in degrees, Tables 3 and 4.
 NAMED = {k: CONFIGURATIONS[k] for k in ("A", "B", "C", "D", "E", "F")}
 
 
 def family_objects(family: str, values: Sequence[float], r: float = 0.5) -> list[Shape]:
     """The objects of ``family`` for parameter ``values``, derived from a circle of radius
-    ``r`` (see the module docstring). Aspect 1 and exponent 2 give the circle itself (as an
-    ellipse or superellipse: the engine's general path)."""
+    ``r`` (:class:`grasplib.shapes.ShapeFamily`). Aspect 1 and exponent 2 give the circle
+    itself (as an ellipse or superellipse: the engine's general path)."""
     check_choice("family", family, FAMILIES)
     r = check_positive("r", r)
-    out: list[Shape] = []
-    for v in values:
-        v = check_positive("value (aspect or exponent)", v)
-        if family == "ellipse_area":
-            out.append(Ellipse(r / np.sqrt(v), r * np.sqrt(v)))
-        elif family == "ellipse_width":
-            out.append(Ellipse(r, v * r))
-        else:
-            out.append(Superellipse(r, r, v))
-    return out
+    return [ShapeFamily(family, v).make(r) for v in values]
 
 
 def object_label(obj) -> str:

@@ -36,7 +36,7 @@ import numpy as np
 
 from ._checks import broadcast_named, check_array_range, check_real_array
 
-__all__ = ["Shape", "Circle", "Ellipse", "Superellipse", "as_shape"]
+__all__ = ["Shape", "Circle", "Ellipse", "Superellipse", "as_shape", "ShapeFamily", "FAMILIES"]
 
 
 class Shape:
@@ -947,3 +947,46 @@ def as_shape(obj) -> Shape:
     if isinstance(obj, Shape):
         return obj
     return Circle.unchecked(r=np.asarray(obj, dtype=float) if np.ndim(obj) else float(obj))
+
+
+#: Kinds of :class:`ShapeFamily`.
+FAMILIES = ("ellipse_area", "ellipse_width", "superellipse")
+
+
+@dataclass(frozen=True)
+class ShapeFamily:
+    """Objects of one kind derived from circles of radius ``r`` (a sweep's object axis).
+
+    ``kind='ellipse_area'``: ellipses of aspect ``value = b/a`` with the circle's area
+    (``a b = r^2``); ``'ellipse_width'``: aspect ``value`` with the circle's width (``a = r``);
+    ``'superellipse'``: ``|x/r|^n + |y/r|^n = 1`` with exponent ``n = value`` (the circle's
+    width). Aspect 1 and exponent 2 give the circle (as a general shape).
+    """
+
+    kind: str
+    value: float
+
+    def __post_init__(self) -> None:
+        if self.kind not in FAMILIES:
+            raise ValueError(f"kind must be one of {', '.join(FAMILIES)}, got {self.kind!r}")
+        lo, hi = EXPONENT_RANGE if self.kind == "superellipse" else ASPECT_RANGE
+        what = "value (exponent n)" if self.kind == "superellipse" else "value (aspect b/a)"
+        object.__setattr__(self, "value", float(check_array_range(what, self.value, lo, hi)))
+
+    @property
+    def width_factor(self) -> float:
+        """Half-width of the object per unit of ``r``."""
+        return 1.0 / np.sqrt(self.value) if self.kind == "ellipse_area" else 1.0
+
+    def make(self, r) -> Shape:
+        """The object derived from the circle of radius ``r`` (float or array)."""
+        r = _positive_array("r", r)
+        if self.kind == "ellipse_area":
+            return Ellipse(r / np.sqrt(self.value), r * np.sqrt(self.value))
+        if self.kind == "ellipse_width":
+            return Ellipse(r, self.value * r)
+        return Superellipse(r, r, self.value)
+
+    def spec(self) -> dict:
+        """JSON-ready description (part of a sweep's inputs)."""
+        return {"kind": self.kind, "value": self.value}

@@ -35,7 +35,7 @@ from ._checks import (
     check_positive,
 )
 from .geometry import CONTACT_KINDS, Finger, n_offsets, offset_axis
-from .shapes import Circle, Shape
+from .shapes import Circle, Shape, ShapeFamily
 from .simulate import O_SOLVER_FAILURE, OUTCOMES, SUCCESS_OUTCOMES, Options, simulate_batch
 
 __all__ = [
@@ -393,12 +393,14 @@ class _Chunk:
     dx: float
     n_x: int
     options: Options
+    family: ShapeFamily | None = None  #: the object: circles of radius r, or derived shapes
 
     def spec(self) -> dict:
         """JSON-ready description (hashed into the chunk's file name)."""
-        return {"kind": self.kind, "i_k": self.i_k, "i_phi1": self.i_phi1,
-                "k_ratio": self.k_ratio, "phi1": list(self.phi1), "r": list(self.r),
-                "second": list(self.second), "n_x": self.n_x}
+        out = {"kind": self.kind, "i_k": self.i_k, "i_phi1": self.i_phi1,
+               "k_ratio": self.k_ratio, "phi1": list(self.phi1), "r": list(self.r),
+               "second": list(self.second), "n_x": self.n_x}
+        return out if self.family is None else out | {"shape": self.family.spec()}
 
 
 def _finger(kind: str, phi1: float, second: float, k_ratio: float, mu: float) -> Finger | None:
@@ -447,6 +449,7 @@ def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
     """
     t0 = time.perf_counter()
     shape = (len(chunk.r), len(chunk.phi1), len(chunk.second))
+    width = 1.0 if chunk.family is None else chunk.family.width_factor  # half-width per r
     cells = []  # (cell index (i_r, i_p, i_s), finger, r_abs, unit, n)
     for i_r, rn in enumerate(chunk.r):
         for i_p, p1 in enumerate(chunk.phi1):
@@ -456,7 +459,7 @@ def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
                     unit = _unit(chunk.kind, f)
                     r_abs = rn * (1.0 if chunk.kind == "length" else f.x_box)
                     cells.append(((i_r, i_p, i_s), f, r_abs, unit,
-                                  _n_positions(f, r_abs, unit, chunk.dx)))
+                                  _n_positions(f, r_abs * width, unit, chunk.dx)))
     out = _empty_chunk(shape, chunk.n_x)
     n_total = sum(c[4] for c in cells)
     if cells:
@@ -470,7 +473,8 @@ def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
         length = column([c[1].length for c in cells])
         unit = column([c[3] for c in cells])
         x_c = np.concatenate([xn[:c[4]] * c[3] for c in cells])
-        res = simulate_batch(phi1, phi2, chunk.k_ratio, chunk.mu, r_abs, x_c,
+        obj = r_abs if chunk.family is None else chunk.family.make(r_abs)
+        res = simulate_batch(phi1, phi2, chunk.k_ratio, chunk.mu, obj, x_c,
                              length=length, options=chunk.options)
         force = res.max_force * unit / length
         free = res.max_force_free * unit / length
@@ -992,9 +996,11 @@ def _geometry(kind: str, phi1: np.ndarray, second: np.ndarray) -> dict[str, np.n
 
 def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: Options | None,
            executor: Executor | None, jobs: int | None, progress: bool,
-           out: str | os.PathLike | None, chunk_grasps: int = CHUNK_GRASPS) -> Sweep:
+           out: str | os.PathLike | None, chunk_grasps: int = CHUNK_GRASPS,
+           shape: ShapeFamily | None = None) -> Sweep:
     """Shared body of :func:`sweep_length` and :func:`sweep_width`."""
     check_choice("kind", kind, SWEEP_KINDS)
+    check_instance("shape", shape, ShapeFamily, allow_none=True)
     chunk_grasps = check_int("chunk_grasps", chunk_grasps, 1, MAX_GRASPS)
     dx = check_positive("dx", dx, hi=1.0)
     mu = check_positive("mu", mu, allow_zero=True, hi=1e3)
@@ -1017,8 +1023,11 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
     check_count("the number of (phi1, second) cells", axes["phi1"].size
                 * axes[second_name].size, _MAX_CELLS // 10, "use a coarser grid")
     inputs = _inputs(kind, {k: v.tolist() for k, v in axes.items()}, mu, dx, options)
+    if shape is not None:  # circles keep their inputs as they were
+        inputs["shape"] = shape.spec()
     geo = _geometry(kind, axes["phi1"], axes[second_name])
-    r_max = float(axes["r"].max())
+    half = axes["r"] * (1.0 if shape is None else shape.width_factor)  # the offsets' reach
+    r_max = float(half.max())
     ok = geo["valid"]
     if ok.any():
         check_count("the number of offsets per configuration",  # n_x is stored as int16
@@ -1028,10 +1037,10 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
                 n_cells * n_x, _MAX_POSITIONS, "use a coarser grid or a larger dx")
     chunks = [_Chunk(kind, i_k, int(start), float(k), tuple(axes["phi1"][start:stop].tolist()),
                      tuple(axes["r"].tolist()), tuple(axes[second_name].tolist()), mu, dx, n_x,
-                     options)
+                     options, shape)
               for i_k, k in enumerate(axes["k_ratio"])
-              for start, stop in _phi1_blocks(geo, axes["r"], dx, chunk_grasps)]
-    n_grasps = _count_grasps(geo, axes["r"], dx) * axes["k_ratio"].size
+              for start, stop in _phi1_blocks(geo, half, dx, chunk_grasps)]
+    n_grasps = _count_grasps(geo, half, dx) * axes["k_ratio"].size
     check_count("the number of grasps", n_grasps, MAX_GRASPS, "use a coarser grid or larger dx")
 
     out_path = None if out is None else Path(out)
@@ -1110,7 +1119,7 @@ def sweep_length(phi1=_PHI_GRID, phi2=_PHI_GRID, k_ratio=(0.1, 1.0, 10.0), r=(0.
                  mu: float = 2.0, dx: float = 0.01, options: Options | None = None,
                  executor: Executor | None = None, jobs: int | None = None,
                  progress: bool = True, out: str | os.PathLike | None = None,
-                 chunk_grasps: int = CHUNK_GRASPS) -> Sweep:
+                 chunk_grasps: int = CHUNK_GRASPS, shape: ShapeFamily | None = None) -> Sweep:
     """The link-length study (Figs 5, 6): grasp range and mean force over ``(phi1, phi2)``.
 
     Every length is in units of the link length ``l``: ``r`` is ``r / l``, the offsets are
@@ -1150,6 +1159,10 @@ def sweep_length(phi1=_PHI_GRID, phi2=_PHI_GRID, k_ratio=(0.1, 1.0, 10.0), r=(0.
         About how many grasps one chunk (one task of the executor) holds; each chunk has one
         ``k_ratio`` and at least one ``phi1``. Smaller chunks spread better over many workers,
         larger ones run faster per grasp. The results do not depend on it.
+    shape : ShapeFamily, optional
+        The object of every cell: the shape the family derives from the circle of radius ``r``
+        (e.g. ``ShapeFamily('ellipse_area', 0.5)``); offsets then run to ``x_box`` plus its
+        half-width. Default: the circle itself.
 
     Returns
     -------
@@ -1157,14 +1170,15 @@ def sweep_length(phi1=_PHI_GRID, phi2=_PHI_GRID, k_ratio=(0.1, 1.0, 10.0), r=(0.
         Axes ``k_ratio, r, phi1, phi2, x_c``; see :class:`Sweep` for the arrays.
     """
     return _sweep("length", phi1, phi2, k_ratio, r, mu, dx, options, executor, jobs, progress,
-                  out, chunk_grasps)
+                  out, chunk_grasps, shape)
 
 
 def sweep_width(phi1=_PHI_GRID, aspect=_ASPECT_GRID, k_ratio=(0.1, 1.0, 10.0),
                 r=(0.1, 0.5, 0.9), mu: float = 2.0, dx: float = 0.01,
                 options: Options | None = None, executor: Executor | None = None,
                 jobs: int | None = None, progress: bool = True,
-                out: str | os.PathLike | None = None, chunk_grasps: int = CHUNK_GRASPS) -> Sweep:
+                out: str | os.PathLike | None = None, chunk_grasps: int = CHUNK_GRASPS,
+                shape: ShapeFamily | None = None) -> Sweep:
     """The grasper-width study (Figs 7, 8): grasp range and mean force over ``(phi1, aspect)``.
 
     ``aspect = y_box / x_box`` of the rest finger; the link length follows from the width,
@@ -1180,7 +1194,7 @@ def sweep_width(phi1=_PHI_GRID, aspect=_ASPECT_GRID, k_ratio=(0.1, 1.0, 10.0),
     in place of ``phi2``; the result has axes ``k_ratio, r, phi1, aspect, x_c``.
     """
     return _sweep("width", phi1, aspect, k_ratio, r, mu, dx, options, executor, jobs, progress,
-                  out, chunk_grasps)
+                  out, chunk_grasps, shape)
 
 
 def load_sweep(name: str, *, path: str | os.PathLike | None = None, recompute: bool = True,

@@ -162,3 +162,35 @@ def test_shapes_of_mixed_classes_are_refused():
     f = Finger(25, 45, 0.1, MU)
     with pytest.raises(TypeError, match="one class"):
         batch_ranges([f, f], [Ellipse(0.5, 0.3), 0.5])
+
+
+def test_sweeps_take_a_shape_family():
+    """Each cell of a sweep over a family equals grasp_range on the family's object (the
+    length and the width normalisation); the family is part of the sweep's inputs."""
+    from grasplib import sweep_length, sweep_width
+    from grasplib.shapes import ShapeFamily
+
+    fam = ShapeFamily("ellipse_area", 0.5)
+    s = sweep_length(phi1=(25.0, 45.0), phi2=(0.0, 45.0), k_ratio=(0.1,), r=(0.3, 0.6), dx=0.05,
+                     jobs=1, progress=False, shape=fam)
+    for i_r, r in enumerate((0.3, 0.6)):
+        for i, p1 in enumerate((25.0, 45.0)):
+            for j, p2 in enumerate((0.0, 45.0)):
+                g = grasp_range(Finger(p1, p2, 0.1, MU), fam.make(r), dx=0.05)
+                assert s["x_c_max"][0, i_r, i, j] == g.x_c_max
+                np.testing.assert_allclose(s["mean_force"][0, i_r, i, j], g.mean_force,
+                                           rtol=1e-12, equal_nan=True)
+    assert s.meta["inputs"]["shape"] == {"kind": "ellipse_area", "value": 0.5}
+    box = ShapeFamily("superellipse", 4.0)
+    w = sweep_width(phi1=(25.0,), aspect=(1.0,), k_ratio=(0.1,), r=(0.5,), dx=0.05, jobs=1,
+                    progress=False, shape=box)
+    f = Finger.from_width(25.0, 1.0, 0.1, MU)
+    g = grasp_range(f, box.make(0.5 * f.x_box), dx=0.05, normalise="x_box")
+    assert w["x_c_max"][0, 0, 0, 0] == g.x_c_max
+    circle = sweep_length(phi1=(25.0,), phi2=(45.0,), k_ratio=(0.1,), r=(0.5,), dx=0.05, jobs=1,
+                          progress=False)
+    assert "shape" not in circle.meta["inputs"]
+    with pytest.raises(ValueError, match="aspect"):
+        ShapeFamily("ellipse_width", 9.0)
+    with pytest.raises(TypeError, match="shape"):
+        sweep_length(phi1=(25.0,), phi2=(45.0,), shape="ellipse")
