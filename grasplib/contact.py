@@ -680,7 +680,17 @@ def _eval_link2(p, y, aux, opts):
     fN = link2_normal_force(p, q1, q2, s)
     ok &= np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
     cy = p.y0 - y
-    ev = np.zeros(y.shape, dtype=np.int8)
+    ev, px, py, fR, margin = _link2_events(p, cy, q1, q2, s, fN, opts)
+    near = s < 0.05 * p.l
+    branch = np.where(near, elbow_branch(q1, p.xc, cy), 0.0)
+    u = np.where(near, s, q1)
+    return Eval(ok, u, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev, branch, margin)
+
+
+def _link2_events(p, cy, q1, q2, s, fN, opts):
+    """Events of a link-2 contact (any shape), its contact point, resultant force and the
+    events' clearance: ``(event, px, py, fR, margin)``."""
+    ev = np.zeros(cy.shape, dtype=np.int8)
     two, lim = link1_margin(q1, p.xc, cy, p.shape, p.l), limit_margin(q1, q2, opts.limit)
     ev[s > p.l] = E_TO_TK
     ev[two < 0.0] = E_TWO_POINT
@@ -690,11 +700,8 @@ def _eval_link2(p, y, aux, opts):
     j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
     px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
     fR = np.abs(fN) * np.hypot(1.0, p.mu)
-    near = s < 0.05 * p.l
-    branch = np.where(near, elbow_branch(q1, p.xc, cy), 0.0)
-    u = np.where(near, s, q1)
     margin = _margin((p.l - s) / p.l, s / p.l, two, lim, fN * p.l / p.k2)
-    return Eval(ok, u, q1, q2, px, py, q2, fN, p.mu * fN, fR, ev, branch, margin)
+    return ev, px, py, fR, margin
 
 
 def _link2_shape_state(p, y, z):
@@ -736,17 +743,7 @@ def _eval_link2_shape(p, y, aux, opts):
     s, q1, q2, t = (np.where(other, np.nan, v) for v in (s, q1, q2, t))
     fN = link2_normal_force(p, q1, q2, s)
     ok &= ~other & np.isfinite(q1) & np.isfinite(q2) & (np.isfinite(fN) | (s <= 0.0))
-    ev = np.zeros(y.shape, dtype=np.int8)
-    two, lim = link1_margin(q1, p.xc, cy, p.shape, p.l), limit_margin(q1, q2, opts.limit)
-    ev[s > p.l] = E_TO_TK
-    ev[two < 0.0] = E_TWO_POINT
-    ev[s < 0.0] = E_TO_J2
-    ev[lim < 0.0] = E_LIMIT
-    ev[fN < 0.0] = E_SEPARATE
-    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
-    px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
-    fR = np.abs(fN) * np.hypot(1.0, p.mu)
-    margin = _margin((p.l - s) / p.l, s / p.l, two, lim, fN * p.l / p.k2)
+    ev, px, py, fR, margin = _link2_events(p, cy, q1, q2, s, fN, opts)
     return Eval(ok, s, q1, q2, px, py, t, fN, p.mu * fN, fR, ev,
                 np.where(s < 0.05 * p.l, br, 0.0), margin)
 

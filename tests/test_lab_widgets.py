@@ -62,15 +62,21 @@ def _wait_for_redraw(page, picture, before: str | None, timeout_ms: int,
     return picture.get_attribute("src")
 
 
+def _grasp_explorer(page):
+    """The first explorer with sliders in the open notebook, and its picture (both shown)."""
+    explorer = page.locator(f"{lab_server.CURRENT_NOTEBOOK} .jp-OutputArea-output "
+                            ".jupyter-widgets.widget-vbox",
+                            has=page.locator(".widget-slider")).first
+    explorer.wait_for(timeout=30_000)
+    picture = explorer.locator("img").first
+    picture.wait_for(timeout=30_000)
+    return explorer, picture
+
+
 @pytest.mark.parametrize("notebook", list(EXPLORERS))
 def test_explorer_redraws_when_a_slider_moves(browser, lab, notebook):
     with _notebook_page(browser, lab, notebook) as page:
-        explorer = page.locator(f"{lab_server.CURRENT_NOTEBOOK} .jp-OutputArea-output "
-                                ".jupyter-widgets.widget-vbox",
-                                has=page.locator(".widget-slider")).first
-        explorer.wait_for(timeout=30_000)
-        picture = explorer.locator("img").first
-        picture.wait_for(timeout=30_000)
+        explorer, picture = _grasp_explorer(page)
         for label, dx in EXPLORERS[notebook]:
             before = picture.get_attribute("src")
             assert before, f"{notebook}: the explorer shows no picture"
@@ -87,12 +93,7 @@ def test_explorer_object_selector_switches_to_an_ellipse(browser, lab):
     """Chapter 2: choose *ellipse* in the explorer's object menu: the aspect slider appears
     and the picture is redrawn with the new object."""
     with _notebook_page(browser, lab, "02_tip_contact.ipynb") as page:
-        explorer = page.locator(f"{lab_server.CURRENT_NOTEBOOK} .jp-OutputArea-output "
-                                ".jupyter-widgets.widget-vbox",
-                                has=page.locator(".widget-slider")).first
-        explorer.wait_for(timeout=30_000)
-        picture = explorer.locator("img").first
-        picture.wait_for(timeout=30_000)
+        explorer, picture = _grasp_explorer(page)
         aspect = explorer.locator(".widget-slider", has_text="b / a").first
         assert not aspect.is_visible(), "the aspect slider shows for a circle"
         before = picture.get_attribute("src")
