@@ -21,9 +21,12 @@ book: $(STAMP)
 	$(BIN)/python tools/vendor_mathjax.py
 	$(BIN)/jupyter-book build . -W --keep-going
 
+# Every chapter runs once, in tests/test_book_build.py's build (a raising cell fails it); a
+# separate `pytest --nbmake book` pass ran each of them a second time (4 min). For one
+# chapter on its own: GRASPBOOK_TEST=1 .venv/bin/python -m pytest --nbmake book/<chapter>.
 test: $(STAMP)
 	$(BIN)/ruff check .
-	GRASPBOOK_TEST=1 $(BIN)/python -m pytest --nbmake --nbmake-timeout=900 tests book
+	GRASPBOOK_TEST=1 $(BIN)/python -m pytest tests
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab --ServerApp.root_dir=book $(LAB_ARGS)

@@ -27,6 +27,7 @@ import numpy as np
 from ._checks import check_choice, check_positive
 from .geometry import Finger
 from .shapes import FAMILIES, Ellipse, Shape, ShapeFamily, Superellipse
+from .simulate import Options
 from .sweep import Sweep, batch_ranges
 from .tables import CONFIGURATIONS
 
@@ -115,11 +116,12 @@ def optima_on_family(optima: Sequence[PanelOptimum], family: str, values: Sequen
 
 def range_grid(designs: Sequence[tuple[float, float]], objects: Sequence, *,
                k_ratio: float = 0.1, mu: float = 2.0, dx: float = 0.01,
-               measure: str = "x_c_max") -> np.ndarray:
+               measure: str = "x_c_max", options: Options | None = None) -> np.ndarray:
     """Grasp-range measure of every design on every object, shape ``(designs, objects)``.
 
     ``designs`` are ``(phi1, phi2)`` in degrees; ``objects`` are radii or shapes (one class
-    per call besides plain radii: each class is solved as one batch).
+    per call besides plain radii: each class is solved as one batch); ``options`` as for
+    :func:`grasplib.grasp_range`.
     """
     check_choice("measure", measure, ("x_c_max", "mean_force", "mean_force_free"))
     fingers = [Finger(p1, p2, k_ratio, mu) for p1, p2 in designs]
@@ -130,7 +132,7 @@ def range_grid(designs: Sequence[tuple[float, float]], objects: Sequence, *,
     for cols in groups.values():
         cells = [(i, j) for j in cols for i in range(len(designs))]
         res = batch_ranges([fingers[i] for i, _ in cells], [objects[j] for _, j in cells],
-                           dx=dx)
+                           dx=dx, options=options)
         for (i, j), g in zip(cells, res, strict=True):
             out[i, j] = getattr(g, measure)
     return out
