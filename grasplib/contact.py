@@ -1022,71 +1022,58 @@ def solve_tip_slide_from_rest(p, y, alpha0, sigma, eq5="derived"):
 def two_point_state(p, y, second, q2_prev, sigma=1.0):
     """Equilibrium with two contacts: link 1 and link 2 (``second='link2'``) or the tip.
 
-    Used to continue the travel after two-point contact. Link 1 stays tangent to the circle
-    (closed form); link 2 is tangent to it, or its tip lies on it (branch nearest
-    ``q2_prev``). The two normal forces follow from the two torque balances, with kinetic
-    friction at both contacts (along link 2 towards joint 2; at a sliding tip with slip
-    direction ``sigma``). Returns ``(q1, q2, fN1, fN2, ok)``; ``ok`` is False where the
-    geometry has no solution (contact beyond a link's end, joint 2 inside the circle).
+    Used to continue the travel after two-point contact. Link 1 stays tangent to the object
+    (closed form on a circle, the shape's tangent otherwise); link 2 is tangent to it, or its
+    tip lies on it (branch nearest ``q2_prev``). The two normal forces follow from the two
+    torque balances, with kinetic friction at both contacts (along link 2 towards joint 2;
+    at a sliding tip with slip direction ``sigma``). Returns ``(q1, q2, fN1, fN2, ok)``;
+    ``ok`` is False where the geometry has no solution (contact beyond a link's end, joint 2
+    inside the object).
     """
     cy = p.y0 - y
-    if not p.circle:
-        return _two_point_state_shape(p, y, second, q2_prev, sigma)
-    rc = np.hypot(p.xc, cy)
-    with np.errstate(invalid="ignore"):
-        q1 = np.arccos(p.r / rc) - np.arctan2(p.xc, cy)
-        a1 = np.sqrt(rc * rc - p.r * p.r)
-    th1 = q1 - p.phi1
-    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
-    dx, dy = p.xc - j2x, cy - j2y
-    dist = np.hypot(dx, dy)
-    beta = np.arctan2(dy, dx)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        if second == "link2":
-            q2 = beta - np.arcsin(p.r / dist)
-            s = np.sqrt(dist * dist - p.r * p.r)
-            gamma = wrap_angle(q2 - q1)
-            th2 = gamma - p.phi2
-            fN2 = -p.k2 * th2 / s
-            lever2 = fN2 * (p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma))
-            ok = (s <= p.l) & (s >= 0.0)
-        else:
-            half = np.arccos((p.l * p.l + dist * dist - p.r * p.r) / (2.0 * p.l * dist))
-            cand = np.stack([beta - half, beta + half])
-            pick = np.argmin(np.abs(wrap_angle(cand - q2_prev)), axis=0)
-            q2 = np.where(pick == 0, cand[0], cand[1])
-            tx, ty = j2x + p.l * np.cos(q2), j2y + p.l * np.sin(q2)
-            alpha = contact_angle(tx, ty, p.xc, cy)
-            psi, rho = np.arctan2(ty, tx), np.hypot(tx, ty)
-            th2 = wrap_angle(q2 - q1) - p.phi2
-            a2 = np.cos(q2 - alpha) - sigma * p.mu * np.sin(q2 - alpha)
-            fN2 = -p.k2 * th2 / (p.l * a2)
-            lever2 = rho * fN2 * (np.cos(psi - alpha) - sigma * p.mu * np.sin(psi - alpha))
-            ok = np.isfinite(q2)
-        fN1 = -(p.k1 * th1 + lever2) / a1
-    ok &= np.isfinite(fN1) & np.isfinite(fN2) & (a1 <= p.l)
-    return q1, q2, fN1, fN2, ok
-
-
-def _two_point_state_shape(p, y, second, q2_prev, sigma):
-    """:func:`two_point_state` for a general shape (tangents and ring points from the
-    shape's primitives, the normal at the tip from its boundary parameter)."""
-    cy = p.y0 - y
-    q1, a1, _ = p.shape.tangent_from(0.0, 0.0, p.xc, cy)
-    th1 = q1 - p.phi1
-    j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    if p.circle:
+        rc = np.hypot(p.xc, cy)
+        with np.errstate(invalid="ignore"):
+            q1 = np.arccos(p.r / rc) - np.arctan2(p.xc, cy)
+            a1 = np.sqrt(rc * rc - p.r * p.r)
+        j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
+        dx, dy = p.xc - j2x, cy - j2y
+        dist = np.hypot(dx, dy)
+        beta = np.arctan2(dy, dx)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            if second == "link2":
+                q2 = beta - np.arcsin(p.r / dist)
+                s = np.sqrt(dist * dist - p.r * p.r)
+            else:
+                half = np.arccos((p.l * p.l + dist * dist - p.r * p.r) / (2.0 * p.l * dist))
+                cand = np.stack([beta - half, beta + half])
+    else:  # the same geometry from the shape's tangents and ring points
+        q1, a1, _ = p.shape.tangent_from(0.0, 0.0, p.xc, cy)
+        j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
         if second == "link2":
             q2, s, _ = p.shape.tangent_from(j2x, j2y, p.xc, cy)
+        else:
+            cand = np.stack([p.shape.ring_angle(j2x, j2y, p.l, p.xc, cy, b)
+                             for b in (-1.0, 1.0)])
+    if second != "link2":  # the tip on the object: the crossing nearest the last link 2
+        pick = np.argmin(np.abs(wrap_angle(cand - q2_prev)), axis=0)
+        q2, s = np.where(pick == 0, cand[0], cand[1]), None
+    return _two_point_forces(p, cy, q1, a1, j2x, j2y, q2, s, sigma)
+
+
+def _two_point_forces(p, cy, q1, a1, j2x, j2y, q2, s, sigma):
+    """Normal forces of a two-point state: link 1 tangent at distance ``a1`` from the base;
+    link 2 tangent at ``s`` from joint 2 (``s`` given) or its tip on the object (``s`` None,
+    the force along the object's normal there). Returns ``(q1, q2, fN1, fN2, ok)``."""
+    th1 = q1 - p.phi1
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if s is not None:
             gamma = wrap_angle(q2 - q1)
             th2 = gamma - p.phi2
             fN2 = -p.k2 * th2 / s
             lever2 = fN2 * (p.l * np.cos(gamma) + s + p.mu * p.l * np.sin(gamma))
             ok = (s <= p.l) & (s >= 0.0)
         else:
-            cand = np.stack([p.shape.ring_angle(j2x, j2y, p.l, p.xc, cy, b) for b in (-1.0, 1.0)])
-            pick = np.argmin(np.abs(wrap_angle(cand - q2_prev)), axis=0)
-            q2 = np.where(pick == 0, cand[0], cand[1])
             tx, ty = j2x + p.l * np.cos(q2), j2y + p.l * np.sin(q2)
             nu = normal_at(p.shape, tx, ty, p.xc, cy)
             psi, rho = np.arctan2(ty, tx), np.hypot(tx, ty)
