@@ -326,8 +326,7 @@ def wrap_test(q1, cx, cy, r, l, point="tip"):
     else:
         s = np.where(tangent, tangent_len, l)
         px, py = j2x + s * np.cos(q2), j2y + s * np.sin(q2)
-    shape = as_shape(r)
-    return reach & encloses(q1, px, py, cx, cy, None if type(shape) is Circle else shape)
+    return reach & encloses(q1, px, py, cx, cy, as_shape(r))
 
 
 # -- residuals and Newton -------------------------------------------------------------------
@@ -339,8 +338,9 @@ STALL_ITERATIONS = 5
 
 def _stalled(best, since, fabs, full=True):
     """Update each entry's best residual ``best`` and the iterations ``since`` it last halved
-    for the new residual sizes ``fabs``; returns ``(best, since, stalled)``. Only iterations
-    that took the ``full`` Newton step count (a clipped step need not halve the residual)."""
+    for the new residual sizes ``fabs``; returns ``(best, since, stalled)``. ``full`` weighs
+    each iteration: 1 where the last step was the full Newton step, less (or 0) where it was
+    clipped (a clipped step need not halve the residual)."""
     halved = fabs < 0.5 * best
     best = np.where(halved, fabs, best)
     since = np.where(halved, 0, since + full)

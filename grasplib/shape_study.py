@@ -26,12 +26,12 @@ import numpy as np
 
 from ._checks import check_choice, check_positive
 from .geometry import Finger
-from .shapes import FAMILIES, Ellipse, Shape, ShapeFamily, Superellipse
+from .shapes import FAMILIES, Shape, ShapeFamily
 from .simulate import Options
 from .sweep import Sweep, batch_ranges
 from .tables import CONFIGURATIONS
 
-__all__ = ["FAMILIES", "NAMED", "family_objects", "object_label", "PanelOptimum",
+__all__ = ["FAMILIES", "NAMED", "family_objects", "PanelOptimum",
            "plateau_centre", "panel_optima", "optima_on_family", "range_grid", "BestDesign",
            "best_design", "ShapeVerdict", "shape_verdicts"]
 
@@ -46,15 +46,6 @@ def family_objects(family: str, values: Sequence[float], r: float = 0.5) -> list
     check_choice("family", family, FAMILIES)
     r = check_positive("r", r)
     return [ShapeFamily(family, v).make(r) for v in values]
-
-
-def object_label(obj) -> str:
-    """A short name of an object (float: a circle of that radius), units of ``l``."""
-    if isinstance(obj, Ellipse):
-        return f"ellipse a={float(obj.a):.2f}, b={float(obj.b):.2f}"
-    if isinstance(obj, Superellipse):
-        return f"superellipse a={float(obj.a):.2f}, b={float(obj.b):.2f}, n={float(obj.n):g}"
-    return f"circle r={float(getattr(obj, 'r', obj)):.2f}"
 
 
 @dataclass(frozen=True)
@@ -149,20 +140,26 @@ class BestDesign:
     grid: np.ndarray  #: x_c_max over (phi1, phi2)
 
 
+def _grid_search(objects: Sequence, extra: Sequence[tuple[float, float]], *, phi_step: float,
+                 k_ratio: float, mu: float, dx: float) -> tuple[list[BestDesign], np.ndarray]:
+    """The best design of each object on the rest-angle grid, and the ranges of the ``extra``
+    designs ``(len(extra), objects)``, all solved in one batch per object class."""
+    phi = np.arange(0.0, 90.0 + 1e-9, check_positive("phi_step", phi_step, hi=90.0))
+    grid = [(float(a), float(b)) for a in phi for b in phi]
+    x = range_grid(grid + list(extra), objects, k_ratio=k_ratio, mu=mu, dx=dx)
+    best = []
+    for j in range(len(objects)):
+        g = x[:len(grid), j].reshape(phi.size, phi.size)
+        i, k = plateau_centre(g)
+        best.append(BestDesign(float(phi[i]), float(phi[k]), float(g[i, k]), phi, g))
+    return best, x[len(grid):]
+
+
 def best_design(objects: Sequence, *, phi_step: float = 10.0, k_ratio: float = 0.1,
                 mu: float = 2.0, dx: float = 0.01) -> list[BestDesign]:
     """For each object, the grasp range over the grid ``phi1, phi2 = 0, phi_step, ..., 90``
     degrees and its best design (the centre of the best plateau, :func:`plateau_centre`)."""
-    phi_step = check_positive("phi_step", phi_step, hi=90.0)
-    phi = np.arange(0.0, 90.0 + 1e-9, phi_step)
-    designs = [(float(a), float(b)) for a in phi for b in phi]
-    x = range_grid(designs, objects, k_ratio=k_ratio, mu=mu, dx=dx)
-    out = []
-    for j in range(len(objects)):
-        grid = x[:, j].reshape(phi.size, phi.size)
-        i, k = plateau_centre(grid)
-        out.append(BestDesign(float(phi[i]), float(phi[k]), float(grid[i, k]), phi, grid))
-    return out
+    return _grid_search(objects, (), phi_step=phi_step, k_ratio=k_ratio, mu=mu, dx=dx)[0]
 
 
 @dataclass(frozen=True)
@@ -171,7 +168,6 @@ class ShapeVerdict:
 
     family: str
     value: float
-    label: str
     design: str
     x_c_max: float  #: the design's grasp range on the object (l)
     best: float  #: the best grasp range found on the grid (or by the design itself)
@@ -192,19 +188,15 @@ def shape_verdicts(family: str, values: Sequence[float], *, r: float = 0.5,
     object (the best of the ``phi_step`` grid and of the designs themselves)."""
     designs = dict(NAMED if designs is None else designs)
     objects = family_objects(family, values, r)
-    phi = np.arange(0.0, 90.0 + 1e-9, check_positive("phi_step", phi_step, hi=90.0))
-    grid = [(float(a), float(b)) for a in phi for b in phi]
-    # the grid and the named designs in one batch per object class
-    x_all = range_grid(grid + list(designs.values()), objects, k_ratio=k_ratio, mu=mu, dx=dx)
-    x = x_all[len(grid):]
+    best, x = _grid_search(objects, list(designs.values()), phi_step=phi_step, k_ratio=k_ratio,
+                           mu=mu, dx=dx)
     out = []
-    for j, (v, obj) in enumerate(zip(values, objects, strict=True)):
-        i, k = plateau_centre(x_all[:len(grid), j].reshape(phi.size, phi.size))
-        top, top_phi = float(x_all[i * phi.size + k, j]), (float(phi[i]), float(phi[k]))
+    for j, (v, b) in enumerate(zip(values, best, strict=True)):
+        top, top_phi = b.x_c_max, (b.phi1, b.phi2)
         i_best = int(np.nanargmax(x[:, j]))
-        if x[i_best, j] > top:
+        if x[i_best, j] > top:  # a named design beats the grid
             top, top_phi = float(x[i_best, j]), tuple(designs.values())[i_best]
         for i, name in enumerate(designs):
-            out.append(ShapeVerdict(family, float(v), object_label(obj), name, float(x[i, j]),
-                                    top, top_phi, top - float(x[i, j])))
+            out.append(ShapeVerdict(family, float(v), name, float(x[i, j]), top, top_phi,
+                                    top - float(x[i, j])))
     return out

@@ -682,8 +682,8 @@ class _Engine:
         if self.opts.enclosure == "none":
             ok = np.ones(idx.size, dtype=bool)
         else:
-            shape = None if self.p.circle else self.p.shape.take(idx)
-            ok = C.encloses(q1 if alpha1 is None else alpha1, tx, ty, self.p.xc[idx], cy, shape)
+            ok = C.encloses(q1 if alpha1 is None else alpha1, tx, ty, self.p.xc[idx], cy,
+                            self.p.shape.take(idx))
         self._finish(idx[ok], O_ENVELOPING)
         self._finish(idx[~ok], O_NOT_ENVELOPING)
 
@@ -738,8 +738,7 @@ class _Engine:
         rest = idx[~overlap]
         if rest.size:
             pr = self.p.take(rest)
-            ynew, kind = first_contact(pr.phi1, pr.phi2, pr.r if pr.circle else pr.shape,
-                                       pr.xc, pr.l,
+            ynew, kind = first_contact(pr.phi1, pr.phi2, pr.shape, pr.xc, pr.l,
                                        below=pr.y0 - y[~overlap])
             y_at = np.where(np.isfinite(ynew), pr.y0 - ynew, y[~overlap])
             self.q1[rest], self.q2[rest] = pr.phi1, pr.phi1 + pr.phi2
@@ -924,7 +923,7 @@ class _Engine:
     # -- the loop --------------------------------------------------------------------------
     def run(self):
         p = self.p
-        y0, kind = first_contact(p.phi1, p.phi2, p.r if p.circle else p.shape, p.xc, p.l)
+        y0, kind = first_contact(p.phi1, p.phi2, p.shape, p.xc, p.l)
         p.y0 = np.where(np.isfinite(y0), y0, 0.0)
         self.first[:] = kind
         tol = self.opts.event_tol * p.l
@@ -1303,10 +1302,8 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
     xc = grasp.x_c / f.length
     y0 = h.center_y[-1] + h.y[-1]
     k1, k2 = f.k_ratio, 1.0
-    p = C.Params(*(np.full(n, v, dtype=float) for v in (
-        np.radians(f.phi1), np.radians(f.phi2), k1, k2, f.mu, 0.0, xc, 1.0, y0)), shape=shape)
-    p.r = np.broadcast_to(r, (n,)).astype(float)
-    obj = p.shape = shape if shape is not None else Circle.unchecked(r=p.r)
+    p = C.Params(*(np.broadcast_to(v, (n,)).astype(float) for v in (
+        np.radians(f.phi1), np.radians(f.phi2), k1, k2, f.mu, r, xc, 1.0, y0)), shape=shape)
     y = h.y[-1] + np.linspace(0.0, distance, n)
     cy = y0 - y
     # link 1 alone, link 2 at its rest angle
@@ -1315,7 +1312,7 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
     q1, q2, fn1 = ev.q1, ev.q2, ev.fN
     fn2 = np.zeros(n)
     ok = ev.ok & ~(ev.event == C.E_TO_L2)
-    touch = C.link2_penetrates(q1, q2, xc, cy, obj, 1.0)
+    touch = C.link2_penetrates(q1, q2, xc, cy, p.shape, 1.0)
     j2x, j2y = np.cos(q1), np.sin(q1)
     foot = (xc - j2x) * np.cos(q2) + (cy - j2y) * np.sin(q2)
     for second, where in (("link2", touch & (foot < 1.0)), ("tip", touch & (foot >= 1.0))):
@@ -1324,7 +1321,7 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
             q2[where], fn1[where], fn2[where] = b, c, d
             ok[where] &= e & (d >= -1e-12)
     _, _, tx, ty = forward_kinematics(q1, q2)
-    enclosed = C.encloses(q1, tx, ty, xc, cy, None if p.circle else obj)
+    enclosed = C.encloses(q1, tx, ty, xc, cy, p.shape)
     stops = [("geometry", ~ok), ("link1_lifts", fn1 < -1e-12),
              ("deflection_limit", q1 < 0.0), ("enclosure_lost", ~enclosed)]
     end, ended_by = n, "distance"

@@ -7,10 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from grasplib import shapes as shapes_module
 from grasplib.codes import ContactKind
 from grasplib.geometry import first_contact, forward_kinematics
-from grasplib.shapes import Circle, Shape
+from grasplib.shapes import Circle, Ellipse, Shape, Superellipse
 
 K = ContactKind
 
@@ -147,14 +146,10 @@ class _Superellipse(Shape):
         return np.where(np.abs(dx) <= self.a, py - self.lower_boundary(dx), -np.inf)
 
 
-def _library_shapes():
-    """``grasplib.shapes.Ellipse`` / ``Superellipse`` where they exist (another branch)."""
-    out = []
-    if hasattr(shapes_module, "Ellipse"):
-        out.append(("Ellipse", lambda a, b, n: shapes_module.Ellipse(a, b)))
-    if hasattr(shapes_module, "Superellipse"):
-        out.append(("Superellipse", lambda a, b, n: shapes_module.Superellipse(a, b, n)))
-    return out
+#: The library's shapes (within their parameter ranges) beside the test-only ones above, which
+#: are an independent oracle and also reach aspects the library refuses
+LIBRARY_SHAPES = [("Ellipse", lambda a, b, n: Ellipse(a, b)),
+                  ("Superellipse", lambda a, b, n: Superellipse(a, b, n))]
 
 
 # -- helpers --------------------------------------------------------------------------------
@@ -328,7 +323,7 @@ def test_first_contact_against_brute_force(make):
     assert len(set(expect[expect >= 0])) >= 3
 
 
-@pytest.mark.parametrize("name_make", _library_shapes(), ids=lambda v: v[0])
+@pytest.mark.parametrize("name_make", LIBRARY_SHAPES, ids=lambda v: v[0])
 def test_library_shapes_against_brute_force(name_make):
     _, make = name_make
     rng = np.random.default_rng(24)
@@ -337,11 +332,6 @@ def test_library_shapes_against_brute_force(name_make):
     shape = make(a, a * np.exp(rng.uniform(np.log(0.25), np.log(4.0), n)), rng.uniform(2, 10, n))
     out = _check_against_brute_force(shape, n, rng)
     _check_kinds(*out[:6], out[7])
-
-
-def test_library_shapes_present_or_skipped():
-    if not _library_shapes():
-        pytest.skip("grasplib.shapes has no Ellipse / Superellipse yet (another branch)")
 
 
 @pytest.mark.parametrize(
