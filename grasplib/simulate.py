@@ -38,6 +38,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import contact as C
+from . import kernel as K
 from ._checks import (
     K1_RANGE,
     K_RATIO_RANGE,
@@ -307,6 +308,8 @@ class _Engine:
     # fewer than `refill * width` are running: memory stays bounded and numpy calls large
     width = 65_536
     refill = 0.5
+    #: step the circle's cases with the compiled kernel (False: all in numpy, as a check)
+    compiled = True
 
     def __init__(self, p: C.Params, opts: Options, record: bool):
         self.p, self.opts, self.record = p, opts, record
@@ -314,6 +317,12 @@ class _Engine:
         n = p.xc.size
         self.n = n
         self.rows: list = []
+        # the per-grasp state lives in four tables (rows: the named arrays below are views
+        # of them), so that the compiled kernel (grasplib.kernel) steps the same memory
+        self.S = np.zeros((14, n))
+        self.N = np.zeros((7, n), dtype=np.int64)
+        self.A = np.zeros((len(_AUX), n))
+        self.W = np.full((4, n), np.nan)
         self._init_travel(n)
         self._init_brackets(n)
         self._init_forces(n)
@@ -321,42 +330,36 @@ class _Engine:
 
     def _init_travel(self, n):
         """Per grasp: case, mode, travel, step, state, counters and the outcome."""
-        self.case = np.zeros(n, dtype=np.int8)
-        self.mode = np.zeros(n, dtype=np.int8)
-        self.y = np.zeros(n)
-        self.h = np.full(n, self.h0)
-        self.aux = {k: np.zeros(n) for k in _AUX}
-        self.q1 = self.p.phi1.copy()
-        self.q2 = self.p.phi1 + self.p.phi2
-        self.alpha = np.full(n, np.nan)  # contact angle on the object (NaN: none yet)
+        S, N = self.S, self.N
+        self.case, self.mode, self.outcome, self.steps, self.stalls = N[0], N[1], N[2], N[3], N[4]
+        self.y, self.h = S[0], S[1]
+        self.h[:] = self.h0
+        self.aux = dict(zip(_AUX, self.A, strict=True))
+        self.q1, self.q2, self.alpha = S[2], S[3], S[4]
+        self.q1[:] = self.p.phi1
+        self.q2[:] = self.p.phi1 + self.p.phi2
+        self.alpha[:] = np.nan  # contact angle on the object (NaN: none yet)
         # rate of change of the joint angles over the last accepted step (d q1/dy, d gamma/dy),
         # the secant predictor of the next step (NaN at the start of a stretch)
-        self.rate = np.full((2, n), np.nan)
-        self.outcome = np.zeros(n, dtype=np.int8)
+        self.rate = S[5:7]
+        self.rate[:] = np.nan
         self.first = np.zeros(n, dtype=np.int8)
-        self.steps = np.zeros(n, dtype=np.int64)
         self.events = np.zeros(n, dtype=np.int64)
-        self.stalls = np.zeros(n, dtype=np.int64)
 
     def _init_brackets(self, n):
         """Event location: the bracket ``[y, yb]``, the event clearance (Eval.margin) at both
         ends as weighted by the Illinois rule, which end moved last (-1 y, +1 yb), and whether
-        the next trial is a bisection (the last secant step did not halve the bracket)."""
-        self.yb = np.zeros(n)
-        self.ga = np.full(n, np.nan)
-        self.gb = np.full(n, np.nan)
-        self.side = np.zeros(n, dtype=np.int8)
-        self.bisect = np.zeros(n, dtype=bool)
+        the next trial is a bisection (1: the last secant step did not halve the bracket)."""
+        self.yb, self.ga, self.gb = self.S[7], self.S[8], self.S[9]
+        self.ga[:] = np.nan
+        self.gb[:] = np.nan
+        self.side, self.bisect = self.N[5], self.N[6]
 
     def _init_forces(self, n):
         """Peak forces (whole grasp, and leaving out the stuck tip), the last force, and the
         last two accepted (travel, force) of the current smooth stretch (see _peak)."""
-        self.fmax = np.zeros(n)
-        self.fmax_free = np.zeros(n)
-        self.f_last = np.zeros(n)
-        self.fn_last = np.zeros(n)
-        self.win_y = np.full((n, 2), np.nan)
-        self.win_f = np.full((n, 2), np.nan)
+        self.fmax, self.fmax_free, self.f_last, self.fn_last = self.S[10:14]
+        self.win_y, self.win_f = self.W[0:2].T, self.W[2:4].T
 
     def _init_corners(self, n):
         """Travel of the last hand-over between link 2 and the tip, of the first event of a
@@ -928,6 +931,9 @@ class _Engine:
         self.first[:] = kind
         tol = self.opts.event_tol * p.l
         hmax = self.opts.max_step * p.l
+        # the circle's cases are stepped by the compiled kernel, the rest here (histories are
+        # recorded here only)
+        compiled = self.compiled and p.circle and not self.record
         started = 0  # grasps 0 .. started - 1 have begun
         for _ in range(self.max_iter):
             act = np.nonzero(self.outcome[:started] == O_RUNNING)[0]
@@ -938,6 +944,11 @@ class _Engine:
                 act = np.nonzero(self.outcome[:started] == O_RUNNING)[0]
             if act.size == 0:
                 break
+            if compiled:
+                fast = np.isin(self.case[act], K.COMPILED_CASES)
+                if fast.any():
+                    self._iterate_compiled(act[fast], tol, hmax)
+                act = act[~fast]
             for case in np.unique(self.case[act]):
                 idx = act[self.case[act] == case]
                 idx = idx[self.outcome[idx] == O_RUNNING]
@@ -945,6 +956,28 @@ class _Engine:
                     self._iterate(int(case), idx, tol[idx], hmax[idx])
         else:
             self._finish(np.nonzero(self.outcome == O_RUNNING)[0], O_SOLVER_FAILURE)
+
+    def _iterate_compiled(self, idx, tol, hmax):
+        """Step grasps ``idx`` (circle, compiled cases) with :func:`grasplib.kernel.advance`
+        until each has an event or a branch end, then handle those as :meth:`_iterate`
+        does."""
+        p, opts = self.p, self.opts
+        table = np.stack([p.phi1, p.phi2, p.k1, p.k2, p.mu, p.r, p.xc, p.l, p.y0, p.elbow])
+        cfg = np.array([self.max_iter // 4, self.max_turn, opts.max_travel,
+                        opts.static_friction, opts.eq5 == "derived", opts.limit == "face",
+                        self.max_stalls], dtype=float)
+        out = np.empty((len(K.EVAL_FIELDS) + 1, idx.size))
+        status = K.advance(idx, table, self.S, self.N, self.A, self.W, tol, hmax, cfg, out)
+        fire = status == K.STATUS_FIRE
+        if fire.any():
+            cols = dict(zip(K.EVAL_FIELDS, out[:, fire], strict=False))
+            cols["ok"] = cols["ok"] != 0.0
+            cols["event"] = cols["event"].astype(np.int8)
+            self.fire(idx[fire], out[-1, fire], C.Eval(**cols))
+        dead = status == K.STATUS_DEAD
+        if dead.any():
+            self.branch_end(idx[dead])
+        self._watchdog(idx)
 
     def _bracket_trial(self, idx, y, tol):
         """Next trial travel inside the event brackets ``[y, yb]`` of grasps ``idx``.
@@ -959,7 +992,7 @@ class _Engine:
         mid = y + 0.5 * w
         with np.errstate(invalid="ignore", divide="ignore"):
             t = ga / (ga - gb)
-        secant = (ga > 0.0) & (gb < 0.0) & np.isfinite(t) & ~self.bisect[idx]
+        secant = (ga > 0.0) & (gb < 0.0) & np.isfinite(t) & (self.bisect[idx] == 0)
         edge = np.minimum(0.5 * tol, 0.25 * w)
         ys = np.clip(y + t * w, y + edge, yb - edge)
         return np.where(secant, ys, mid), secant
@@ -1081,7 +1114,7 @@ class _Engine:
         kt = series_stiffness(p.k1, p.k2)
         hist = _histories(self.rows, self.n, p) if self.record else None
         return BatchResult(
-            outcome=self.outcome.copy(),
+            outcome=self.outcome.astype(np.int8),
             first_contact=self.first.copy(),
             max_force=self.fmax * p.l / kt,
             max_force_free=self.fmax_free * p.l / kt,
