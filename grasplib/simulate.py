@@ -755,8 +755,9 @@ class _Engine:
         link-2 contact snaps along its tangency constraint (:meth:`_snap_link2`); a finger
         already flat is at the deflection limit; anything else is a solver failure.
         """
-        for case in np.unique(self.case[idx]):
-            sel = idx[self.case[idx] == case]
+        cases = self.case[idx]  # (a copy) grouped as they are now: a snap changes the case
+        for case in np.unique(cases):
+            sel = idx[cases == case]
             p = self.p.take(sel)
             y = self.y[sel]
             ev = C.evaluate(int(case), p, y, self._aux(sel), self.opts)

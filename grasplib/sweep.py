@@ -265,7 +265,8 @@ DATA_DIR = _PACKAGE_DIR.parent / "data"
 CHUNK_GRASPS = 65_000
 #: Caches shipped inside an installed package (``grasplib/data/`` in the wheel; read only).
 SHIPPED_DATA_DIR = _PACKAGE_DIR / "data"
-_SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "shapes.py", "contact.py", "simulate.py")
+_SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "shapes.py", "contact.py", "simulate.py",
+                 "kernel.py")
 _CODE_FILL = -1
 _PER_X = ("outcome", "first_contact", "max_force", "max_force_free")
 _PER_CONFIG = ("x_c_max", "mean_force", "mean_force_free", "n_success", "n_solver_failures",
@@ -520,7 +521,7 @@ def _empty_chunk(shape: tuple[int, ...], n_x: int) -> dict[str, np.ndarray]:
 # -- metadata and hashing ------------------------------------------------------------------------
 
 def source_hash() -> str:
-    """SHA-256 of the solver sources (validation, geometry, contact, simulate) and of every
+    """SHA-256 of the solver sources (validation, codes, geometry, shapes, contact, simulate, kernel) and of every
     function of this module that shapes the cached numbers (:data:`_HASHED_FUNCTIONS`): any
     change to them makes cached sweeps stale."""
     h = hashlib.sha256()
