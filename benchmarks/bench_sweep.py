@@ -28,6 +28,7 @@ Usage: ``python benchmarks/bench_sweep.py [--quick] [--n N] [--sets-only] [--ful
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 import time
@@ -101,20 +102,46 @@ def random_set(n: int, seed: int = 0) -> list[tuple[float, float, float, float]]
         rng.choice([0.1, 0.5, 0.9], n), strict=True)]
 
 
+def warm_up() -> float:
+    """Load (or, on a machine that never ran it, compile) the engine's compiled kernel, so that
+    it does not count in the timings; returns the seconds it took (once per process)."""
+    t0 = time.perf_counter()
+    batch_ranges([Finger(25.0, 45.0, 0.1, MU)], [0.5], dx=0.5)
+    return time.perf_counter() - t0
+
+
+def _engine_cpu(fingers, radii, compiled: bool):
+    """CPU seconds and results of :func:`batch_ranges` on the compiled kernel or numpy alone."""
+    engine = importlib.import_module("grasplib.simulate")._Engine
+    saved, engine.compiled = engine.compiled, compiled
+    try:
+        c0 = time.process_time()
+        out = batch_ranges(fingers, radii)
+        return time.process_time() - c0, out
+    finally:
+        engine.compiled = saved
+
+
 def ratio_on(label: str, ranges) -> float:
-    """CPU seconds of the engine (one batch) and of the reference on ``ranges``; prints both,
-    the ratio and any range on which they disagree; returns the ratio."""
+    """CPU seconds of the engine (one batch; compiled kernel, and numpy alone for comparison)
+    and of the reference on ``ranges``; prints them, the ratio and any range on which the
+    engine and the reference disagree (or the two engine paths differ); returns the ratio."""
     fingers = [Finger(a, b, k, MU) for a, b, k, _ in ranges]
-    c0 = time.process_time()
-    fast = batch_ranges(fingers, [r for *_, r in ranges])
-    t_fast = time.process_time() - c0
+    radii = [r for *_, r in ranges]
+    t_fast, fast = _engine_cpu(fingers, radii, True)
+    t_numpy, slow = _engine_cpu(fingers, radii, False)
     c0 = time.process_time()
     ref = [reference_grasp_range(a, b, k, MU, r)["x_c_max"] for a, b, k, r in ranges]
     t_ref = time.process_time() - c0
     differ = [(c, g.x_c_max, x) for c, g, x in zip(ranges, fast, ref, strict=True)
               if abs(g.x_c_max - x) > 1e-9]
-    print(f"{label}: {len(ranges)} grasp ranges; engine {t_fast:.2f} s CPU, reference "
-          f"{t_ref:.1f} s CPU: {t_ref / t_fast:.0f}x; (x_c)_max differs on {len(differ)}")
+    paths = sum(not (np.array_equal(a.outcome, b.outcome)
+                     and np.array_equal(a.max_force, b.max_force, equal_nan=True))
+                for a, b in zip(fast, slow, strict=True))
+    print(f"{label}: {len(ranges)} grasp ranges, {sum(g.x_c.size for g in fast):,} grasps; "
+          f"engine {t_fast:.3f} s CPU (numpy alone {t_numpy:.2f} s: {t_ref / t_numpy:.0f}x), "
+          f"reference {t_ref:.1f} s CPU: {t_ref / t_fast:.0f}x; (x_c)_max differs from the "
+          f"reference on {len(differ)}; the two engine paths differ on {paths}")
     for c, a, b in differ:
         print(f"  differs {c}: engine {a:.2f}, reference {b:.2f}")
     return t_ref / t_fast
@@ -178,6 +205,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.full_sweeps:
         return full_sweeps(args.jobs)
+    print(f"compiled kernel loaded in {warm_up():.1f} s (once per process; the first run on a "
+          "machine compiles it, about 15 s, and caches it on disk)")
     if args.sets_only or not args.quick:
         ratio_on("issue set", ISSUE_SET if not args.quick else ISSUE_SET[:1])
         ratio_on("random sample", random_set(5 if args.quick else args.n))

@@ -604,49 +604,60 @@ _CASE, _MODE, _OUTCOME, _STEPS, _STALLS, _SIDE, _BISECT = range(7)
 
 
 @njit(**_JIT)
-def _trial(P, S, N, A, W, i, tol, hmax, cfg, out):
-    """One ``_Engine._iterate`` trial of grasp ``i``; returns 1 to fire (the state in
-    ``out``), 2 if the branch ends, 0 to go on."""
-    max_turn, max_travel, mu_static, derived, face, max_stalls = (
-        cfg[1], cfg[2], cfg[3], cfg[4] != 0.0, cfg[5] != 0.0, cfg[6])
-    case = N[_CASE, i]
-    mode, y = N[_MODE, i], S[_Y, i]
-    l = P[7, i]
-    width = S[_YB, i] - y
-    # _bracket_trial
-    yb, ga, gb = S[_YB, i], S[_GA, i], S[_GB, i]
+def _trial_travel(S, N, i, tol):
+    """``_Engine._bracket_trial`` and the choice of the trial travel: ``(ytry, secant)``."""
+    y, yb, ga, gb = S[_Y, i], S[_YB, i], S[_GA, i], S[_GB, i]
     w = yb - y
-    mid = y + 0.5 * w
     t = ga / (ga - gb)
     secant = (ga > 0.0) and (gb < 0.0) and _finite(t) and N[_BISECT, i] == 0
     edge = _min(0.5 * tol, 0.25 * w)
-    ys = _clip(y + t * w, y + edge, yb - edge)
-    ymid = ys if secant else mid
+    mode = N[_MODE, i]
     if mode == _STEP:
-        ytry = y + S[_H, i]
-    elif mode == _BRACKET:
-        ytry = ymid
-    else:
-        ytry = yb
-    (ev_ok, ev_u, ev_q1, ev_q2, ev_px, ev_py, ev_alpha, ev_fN, ev_fT, ev_fR, ev_event,
-     ev_branch, ev_margin) = _evaluate(case, P, i, ytry, A, S[_Q1, i], S[_Q2, i],
-                                       S[_FNLAST, i], mu_static, derived, face)
-    # _continues
-    stepping = mode == _STEP
-    d1 = _wrap(ev_q1 - S[_Q1, i])
-    turn = _max(abs(d1), abs(_wrap(ev_q2 - S[_Q2, i])))
-    d_alpha = abs(_wrap(ev_alpha - S[_ALPHA, i]))
+        return y + S[_H, i], secant
+    if mode == _BRACKET:
+        return (_clip(y + t * w, y + edge, yb - edge) if secant else y + 0.5 * w), secant
+    return yb, secant
+
+
+@njit(**_JIT)
+def _continues(S, i, y, ytry, q1, q2, alpha, ok, stepping, max_turn):
+    """``_Engine._continues``: ``(ok, turn, rate0, rate1)``."""
+    d1 = _wrap(q1 - S[_Q1, i])
+    turn = _max(abs(d1), abs(_wrap(q2 - S[_Q2, i])))
+    d_alpha = abs(_wrap(alpha - S[_ALPHA, i]))
     if not math.isnan(d_alpha):
         turn = _max(turn, d_alpha)
     dy = ytry - y
-    d2 = _wrap(ev_q2 - ev_q1 - S[_Q2, i] + S[_Q1, i])
+    d2 = _wrap(q2 - q1 - S[_Q2, i] + S[_Q1, i])
     dev = _max(abs(d1 - S[_RATE0, i] * dy), abs(d2 - S[_RATE1, i] * dy))
     bent = dev > _max(0.5 * _max(abs(d1), abs(d2)), 0.1 * max_turn)
-    rate0, rate1 = d1 / dy, d2 / dy
-    ok = ev_ok and (turn <= max_turn) and not (bent and stepping)
-    trig = ev_event != 0
-    good = ok and not trig
-    # _advance
+    ok = ok and (turn <= max_turn) and not (bent and stepping)
+    return ok, turn, d1 / dy, d2 / dy
+
+
+@njit(**_JIT)
+def _accept(S, N, A, W, i, ytry, ev, stuck, max_travel):
+    """``_Engine._accept`` of the solve ``ev`` (the Eval fields) at travel ``ytry``."""
+    S[_Y, i] = ytry
+    A[0, i], A[1, i] = ev[1], ev[11]
+    S[_Q1, i], S[_Q2, i] = ev[2], ev[3]
+    S[_ALPHA, i], S[_FLAST, i] = ev[6], ev[9]
+    S[_FNLAST, i] = ev[7]
+    S[_GA, i] = ev[12]
+    _record_force(S, i, ev[9])
+    if not stuck:
+        S[_FMAX_FREE, i] = _max(S[_FMAX_FREE, i], ev[9])
+    _peak(S, W, i, ytry, ev[9], stuck)
+    N[_STEPS, i] += 1
+    if S[_Y, i] > max_travel:
+        N[_OUTCOME, i] = _MAX_TRAVEL
+
+
+@njit(**_JIT)
+def _advance(S, N, A, W, i, mode, y, ytry, ev, good, turn, rates, hmax, stuck, l, cfg):
+    """``_Engine._advance``: accept a good solve, adapt the step; True where the branch ends
+    in a run of steps without progress."""
+    max_turn, max_travel, max_stalls = cfg[1], cfg[2], cfg[6]
     small = good and (ytry - y < 1e-6 * l)
     if small:
         N[_STALLS, i] += 1
@@ -654,31 +665,22 @@ def _trial(P, S, N, A, W, i, tol, hmax, cfg, out):
         N[_STALLS, i] = 0
     fold = small and N[_STALLS, i] >= max_stalls
     f_old = S[_FLAST, i]
-    if good:  # _accept
-        S[_Y, i] = ytry
-        A[0, i] = ev_u
-        A[1, i] = ev_branch
-        S[_Q1, i], S[_Q2, i] = ev_q1, ev_q2
-        S[_ALPHA, i], S[_FLAST, i] = ev_alpha, ev_fR
-        S[_FNLAST, i] = ev_fN
-        S[_GA, i] = ev_margin
-        stuck = case == _TS
-        _record_force(S, i, ev_fR)
-        if not stuck:
-            S[_FMAX_FREE, i] = _max(S[_FMAX_FREE, i], ev_fR)
-        _peak(S, W, i, ytry, ev_fR, stuck)
-        N[_STEPS, i] += 1
-        if S[_Y, i] > max_travel:
-            N[_OUTCOME, i] = _MAX_TRAVEL
-        S[_RATE0, i], S[_RATE1, i] = rate0, rate1
-    calm = abs(ev_fR - f_old) <= 0.05 * _max(abs(ev_fR), f_old) + 1e-12
-    if stepping and good and (turn < 0.5 * max_turn) and calm:
+    if good:
+        _accept(S, N, A, W, i, ytry, ev, stuck, max_travel)
+        S[_RATE0, i], S[_RATE1, i] = rates
+    calm = abs(ev[9] - f_old) <= 0.05 * _max(abs(ev[9]), f_old) + 1e-12
+    if mode == _STEP and good and (turn < 0.5 * max_turn) and calm:
         S[_H, i] = _min(2.0 * S[_H, i], hmax)
     if mode == _FIRE and good:
         N[_MODE, i] = _STEP
         S[_H, i] *= 0.125
-    # _narrow
-    bracket = mode == _BRACKET
+    return fold
+
+
+@njit(**_JIT)
+def _narrow(S, N, i, mode, ytry, margin, ok, trig, good, secant, width, tol):
+    """``_Engine._narrow``: open, narrow and close the event bracket."""
+    stepping, bracket = mode == _STEP, mode == _BRACKET
     shorten = stepping and not ok and (S[_H, i] > 4.0 * tol)
     if shorten:
         S[_H, i] *= 0.25
@@ -687,26 +689,43 @@ def _trial(P, S, N, A, W, i, tol, hmax, cfg, out):
         N[_MODE, i] = _BRACKET
     if start or (bracket and not good):
         S[_YB, i] = ytry
-        S[_GB, i] = ev_margin if ok else _NAN
+        S[_GB, i] = margin if ok else _NAN
     if start:
         N[_SIDE, i] = 0
         N[_BISECT, i] = 0
-    if bracket:
+    if bracket:  # Illinois: an end kept twice in a row has its clearance halved
         side = N[_SIDE, i]
         if good and side == -1:
             S[_GB, i] *= 0.5
         if not good and ok and side == 1:
             S[_GA, i] *= 0.5
         N[_SIDE, i] = -1 if good else 1
-        new_width = S[_YB, i] - S[_Y, i]
-        N[_BISECT, i] = 1 if (secant and new_width > 0.5 * width) else 0
+        N[_BISECT, i] = 1 if (secant and S[_YB, i] - S[_Y, i] > 0.5 * width) else 0
     if (start or bracket) and (S[_YB, i] - S[_Y, i] <= tol):
         N[_MODE, i] = _FIRE
+
+
+@njit(**_JIT)
+def _trial(P, S, N, A, W, i, tol, hmax, cfg, ev):
+    """One ``_Engine._iterate`` trial of grasp ``i``: returns 1 to fire (the state at the
+    event in ``ev``: the Eval fields and the travel), 2 if the branch ends, 0 to go on."""
+    case, mode, y = N[_CASE, i], N[_MODE, i], S[_Y, i]
+    width = S[_YB, i] - y
+    ytry, secant = _trial_travel(S, N, i, tol)
+    sol = _evaluate(case, P, i, ytry, A, S[_Q1, i], S[_Q2, i], S[_FNLAST, i], cfg[3],
+                    cfg[4] != 0.0, cfg[5] != 0.0)
+    ev[0], ev[1], ev[2], ev[3], ev[4], ev[5] = 1.0 if sol[0] else 0.0, sol[1], sol[2], sol[3], \
+        sol[4], sol[5]
+    ev[6], ev[7], ev[8], ev[9], ev[10] = sol[6], sol[7], sol[8], sol[9], float(sol[10])
+    ev[11], ev[12], ev[13] = sol[11], sol[12], ytry
+    ok, turn, rate0, rate1 = _continues(S, i, y, ytry, sol[2], sol[3], sol[6], sol[0],
+                                        mode == _STEP, cfg[1])
+    trig = sol[10] != 0
+    good = ok and not trig
+    fold = _advance(S, N, A, W, i, mode, y, ytry, ev, good, turn, (rate0, rate1), hmax,
+                    case == _TS, P[7, i], cfg)
+    _narrow(S, N, i, mode, ytry, sol[12], ok, trig, good, secant, width, tol)
     if mode == _FIRE and ok and trig:
-        out[0], out[1], out[2], out[3] = 1.0 if ev_ok else 0.0, ev_u, ev_q1, ev_q2
-        out[4], out[5], out[6], out[7] = ev_px, ev_py, ev_alpha, ev_fN
-        out[8], out[9], out[10], out[11] = ev_fT, ev_fR, float(ev_event), ev_branch
-        out[12], out[13] = ev_margin, ytry
         return 1
     if (mode == _FIRE and not ok) or fold:
         return 2

@@ -23,11 +23,24 @@ whatever their mode; ``_iterate`` then moves each grasp on:
   step is a fold: ``branch_end`` snaps the finger (link 2 turning about its tangency, a
   sliding tip slipping along the object) to the next state, recorded as a ``fold`` event.
 
+For a circle (and no recorded history) the trials of the cases tip stick, tip slide, link 2
+and joint 2 run compiled, grasp after grasp (:func:`grasplib.kernel.advance`, a transcription of
+``_iterate`` and of those cases that gives the same numbers bit for bit): each grasp is stepped
+until it has an event to fire or a branch end, which ``_iterate_compiled`` then hands to
+``fire`` and ``branch_end`` as above. Small batches no longer pay numpy's fixed cost per call
+and per trial. The per-grasp state lives in tables (``S``, ``N``, ``A``, ``W``) whose rows are
+the engine's named arrays, so both share it.
+
 A new contact case is a function in :mod:`grasplib.contact` (its equations, events and
-clearances) and an entry in :class:`grasplib.codes.Case`; a new event is a code in
-:class:`grasplib.codes.Event`, its test and clearance in the case that raises it, and a handler
-in ``_HANDLERS``. The peak force between steps is located by parabolic interpolation, so it
-does not depend on where the steps fall.
+clearances) and an entry in :class:`grasplib.codes.Case`; the engine steps it with numpy (only
+the cases in :data:`grasplib.kernel.COMPILED_CASES` are compiled; compiling a new one is an
+optional second step, checked by ``tests/test_kernel.py``). A change to the equations of a
+compiled case goes into its transcription in :mod:`grasplib.kernel` too (that test fails until
+it does). A new event is a code in :class:`grasplib.codes.Event`, its test and clearance in
+the case that raises it, and a handler in ``_HANDLERS``.
+
+The peak force between steps is located by parabolic interpolation, so it does not depend on
+where the steps fall.
 """
 
 from __future__ import annotations

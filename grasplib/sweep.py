@@ -521,9 +521,9 @@ def _empty_chunk(shape: tuple[int, ...], n_x: int) -> dict[str, np.ndarray]:
 # -- metadata and hashing ------------------------------------------------------------------------
 
 def source_hash() -> str:
-    """SHA-256 of the solver sources (validation, codes, geometry, shapes, contact, simulate, kernel) and of every
-    function of this module that shapes the cached numbers (:data:`_HASHED_FUNCTIONS`): any
-    change to them makes cached sweeps stale."""
+    """SHA-256 of the solver sources (:data:`_SOURCE_FILES`: validation, codes, geometry,
+    shapes, contact, simulate, kernel) and of every function of this module that shapes the
+    cached numbers (:data:`_HASHED_FUNCTIONS`): any change to them makes cached sweeps stale."""
     h = hashlib.sha256()
     here = _PACKAGE_DIR
     for name in _SOURCE_FILES:
