@@ -951,7 +951,8 @@ class _Engine:
         started = 0  # grasps 0 .. started - 1 have begun
         for _ in range(self.max_iter):
             act = np.nonzero(self.outcome[:started] == O_RUNNING)[0]
-            if started < self.n and act.size < self.refill * self.width:
+            # top up (again, if the new grasps end at once: no contact, outside the finger)
+            while started < self.n and act.size < self.refill * self.width:
                 new = np.arange(started, min(self.n, started + self.width - act.size))
                 started += new.size
                 self.start_contact(new, kind[new], np.zeros(new.size))

@@ -212,6 +212,21 @@ def test_working_set_does_not_change_results(monkeypatch):
     np.testing.assert_array_equal(fed.y_end, whole.y_end)
 
 
+def test_working_set_refills_past_grasps_that_end_at_once(monkeypatch):
+    """A top-up of the working set whose grasps all end at first contact (no contact) does not
+    end the run: the grasps after it are still simulated (they once stayed 'running')."""
+    import sys
+
+    monkeypatch.setattr(sys.modules["grasplib.simulate"]._Engine, "width", 4)
+    x_c = np.array([0.3] * 4 + [2.5] * 4 + [0.3] * 4)
+    fed = simulate_batch(25.0, 45.0, 0.1, MU, 0.5, x_c)
+    assert OUTCOMES.index("running") not in fed.outcome
+    monkeypatch.undo()
+    whole = simulate_batch(25.0, 45.0, 0.1, MU, 0.5, x_c)
+    np.testing.assert_array_equal(fed.outcome, whole.outcome)
+    np.testing.assert_array_equal(fed.max_force, whole.max_force)
+
+
 def test_enclosure_is_mirror_symmetric():
     # contacts at alpha and the tip at alpha_T: > 180 deg iff alpha_1 < 90 < alpha_T
     c = np.array([0.0])
@@ -280,9 +295,14 @@ def test_continued_travel_starts_where_the_grasp_stopped():
 def test_event_clearance_has_the_sign_of_the_event(monkeypatch):
     """Every solve reports a clearance (Eval.margin) that event location narrows on: it is
     positive where no event is triggered and <= 0 where one is, in every case solved along
-    the grasps of a random sample (the engine's regula falsi relies on it)."""
+    the grasps of a random sample (the engine's regula falsi relies on it). The numpy engine
+    alone: the compiled kernel does not call contact.evaluate (tests/test_kernel.py checks
+    that it gives the same margins)."""
+    import sys
+
     import grasplib.contact as C
 
+    monkeypatch.setattr(sys.modules["grasplib.simulate"]._Engine, "compiled", False)
     seen = []
     real = C.evaluate
 
