@@ -733,18 +733,43 @@ def _trial(P, S, N, A, W, i, tol, hmax, cfg, ev):
 
 
 @njit(**_JIT)
-def advance(idx, P, S, N, A, W, tol, hmax, cfg, out):
+def advance(idx: np.ndarray, P: np.ndarray, S: np.ndarray, N: np.ndarray, A: np.ndarray,
+            W: np.ndarray, tol: np.ndarray, hmax: np.ndarray, cfg: np.ndarray,
+            out: np.ndarray) -> np.ndarray:
     """Step grasps ``idx`` (each in a compiled case) until each has an event to fire, a
-    branch that ends, or is decided; returns their status (``STATUS_*``).
+    branch that ends, or is decided.
 
-    ``P`` (10 x n): phi1, phi2, k1, k2, mu, r, xc, l, y0, elbow. ``S`` (14 x n, floats): y,
-    h, q1, q2, alpha, the two rates, yb, ga, gb, fmax, fmax_free, f_last, fn_last. ``N``
-    (7 x n, int64): case, mode, outcome, steps, stalls, side, bisect. ``A`` (6 x n): the
-    case data u, sigma, psx, psy, ys, alpha_s. ``W`` (4 x n): the peak window y0, y1, f0,
-    f1. ``tol``, ``hmax``: per grasp. ``cfg``: max_steps, max_turn, max_travel,
-    static_friction, eq5 derived (1/0), limit 'face' (1/0), max_stalls. ``out`` (14 x
-    len(idx)) receives, for a grasp to fire, the Eval fields at the event and its travel.
-    All tables are changed in place, as the engine's arrays are.
+    Engine units throughout: lengths in ``l``, forces in ``k2 / l``, angles in radians. The
+    tables are the engine's state, changed in place as ``_Engine._iterate`` changes its arrays.
+
+    Parameters
+    ----------
+    idx : int array
+        The grasps (columns of the tables) to step.
+    P : (10, n) float array
+        Per grasp: phi1, phi2, k1, k2, mu, r, xc, l, y0, elbow.
+    S : (14, n) float array
+        y, h, q1, q2, alpha, the two rates, yb, ga, gb, fmax, fmax_free, f_last, fn_last.
+    N : (7, n) int64 array
+        case, mode, outcome, steps, stalls, side, bisect.
+    A : (6, n) float array
+        The case data u, sigma, psx, psy, ys, alpha_s.
+    W : (4, n) float array
+        The peak window: y0, y1, f0, f1.
+    tol, hmax : (n,) float arrays
+        Event tolerance and largest step per grasp.
+    cfg : float array
+        max_steps, max_turn, max_travel, static_friction, eq5 'derived' (1/0), limit 'face'
+        (1/0), max_stalls.
+    out : (14, len(idx)) float array
+        Receives, for a grasp to fire, the :data:`EVAL_FIELDS` at the event and its travel.
+
+    Returns
+    -------
+    int array
+        Per grasp of ``idx``: :data:`STATUS_FIRE`, :data:`STATUS_DEAD` (a fold: the branch
+        ends) or :data:`STATUS_DONE` (decided: maximum travel, or the step budget spent, a
+        solver failure).
     """
     status = np.empty(idx.size, dtype=np.int64)
     row = np.empty(14)
