@@ -99,11 +99,6 @@ def _clip(a, lo, hi):
 
 
 @njit(**_JIT)
-def _finite(a):
-    return not (math.isnan(a) or math.isinf(a))
-
-
-@njit(**_JIT)
 def _wrap(a):
     """:func:`grasplib.geometry.wrap_angle`."""
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
@@ -206,7 +201,7 @@ def _eval_tip_stick(P, i, y, u, sigma, psx, psy, ys, alpha_s, mu_static, face):
     if th1 == 0.0 and th2 == 0.0:
         fN = 0.0
         fT = 0.0
-    ok = ok and _finite(fN) and _finite(fT)
+    ok = ok and math.isfinite(fN) and math.isfinite(fT)
     m = mu * mu_static
     ev = 0
     two, lim = _link1_margin(q1, xc, cy, r, l), _limit_margin(q1, q2, face)
@@ -304,12 +299,12 @@ def _solve_tip_slide(P, i, y, z0, sigma, derived, maxit=40, tol=1e-12):
         if conv:
             ok = True
         best, since, stalled = _stalled(best, since, fabs, full)
-        finite = _finite(f[0]) and _finite(f[1]) and _finite(f[2]) and _finite(f[3])
+        finite = np.all(np.isfinite(f))
         if conv or not finite or stalled:
             break
         jac = _tip_slide_jacobian(P, i, z, sigma, derived)
         det = np.linalg.det(jac) if np.all(np.isfinite(jac)) else _NAN  # numba refuses NaN
-        if _finite(det) and abs(det) > 1e-300:
+        if math.isfinite(det) and abs(det) > 1e-300:
             step = np.linalg.solve(jac, -f)
         else:
             step = np.full(4, _NAN)
@@ -336,7 +331,7 @@ def _eval_tip_slide(P, i, y, u, sigma, q1_last, q2_last, fn_last, derived, face)
     q2 = q1 + phi2 + th2
     px = l * (np.cos(q1) + np.cos(q2))
     py = l * (np.sin(q1) + np.sin(q2))
-    ok = ok and _finite(fN) and _finite(q1) and _finite(q2)
+    ok = ok and math.isfinite(fN) and math.isfinite(q1) and math.isfinite(q2)
     fT = sigma * mu * fN
     # _tip_slide_events
     rel = _wrap(q2 - alpha)
@@ -387,17 +382,17 @@ def _newton_s(P, i, y, branch, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=
         if conv:
             ok = True
         best, since, stalled = _stalled(best, since, abs(f), 1)
-        if conv or not _finite(f) or stalled:
+        if conv or not math.isfinite(f) or stalled:
             live = False
             break
         df = _link2_state(P, i, y, u + eps, branch)[2] - f
-        if not _finite(df):
+        if not math.isfinite(df):
             df = f - _link2_state(P, i, y, u - eps, branch)[2]
         step = _clip(-f * eps / df, -du_max, du_max)
         flat = (abs(step) <= 1e-12 * _max(1.0, abs(u))) and (abs(f) < 1e-10)
         if flat:
             ok = True
-        if not _finite(step) or flat:
+        if not math.isfinite(step) or flat:
             live = False
             break
         fn = _link2_state(P, i, y, u + step, branch)[2]
@@ -456,7 +451,7 @@ def _newton_q(P, i, y, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4):
         flat = (abs(step) <= 1e-12 * _max(1.0, abs(u))) and (abs(f) < 1e-10)
         if flat:
             ok = True
-        if conv or flat or not _finite(f) or not _finite(step) or stalled:
+        if conv or flat or not math.isfinite(f) or not math.isfinite(step) or stalled:
             live = False
             break
         fn, dfn = _link2_residual_slope(P, i, y, u + step)
@@ -500,7 +495,7 @@ def _eval_link2(P, i, y, u, sigma, face):
     lever = l * (np.cos(gamma) + mu * np.sin(gamma)) + s
     th1, th2 = q1 - phi1, gamma - phi2
     fN = -k2 * th2 / s if abs(s) >= abs(lever) else -k1 * th1 / lever
-    ok = ok and _finite(q1) and _finite(q2) and (_finite(fN) or s <= 0.0)
+    ok = ok and math.isfinite(q1) and math.isfinite(q2) and (math.isfinite(fN) or s <= 0.0)
     cy = y0 - y
     # _link2_events
     ev = 0
@@ -531,14 +526,14 @@ def _eval_joint2(P, i, y, u, sigma, face):
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(P, i)
     cy = y0 - y
     q1 = _elbow_angle(xc, l, cy, r, sigma)
-    ok = _finite(q1)
+    ok = math.isfinite(q1)
     q2 = q1 + phi2
     th1 = q1 - phi1
     j2x, j2y = l * np.cos(q1), l * np.sin(q1)
     alpha = np.arctan2(j2x - xc, cy - j2y)
     nu = alpha
     fN = -k1 * th1 / (l * (np.cos(q1 - nu) - mu * np.sin(q1 - nu)))
-    ok = ok and _finite(fN)
+    ok = ok and math.isfinite(fN)
     dx, dy = xc - j2x, cy - j2y
     ev = 0
     band = 1e-6 * l
@@ -574,9 +569,12 @@ def _evaluate(case, P, i, y, A, q1_last, q2_last, fn_last, mu_static, derived, f
 # -- one trial (simulate._Engine._iterate and the methods it calls) ------------------------------
 
 @njit(**_JIT)
-def _record_force(S, i, f):
-    """``_Engine._record_force`` (the case is the current one)."""
+def _record_force(S, i, f, stuck):
+    """``_Engine._record_force``: raise the peak forces to ``f`` (the one without the stuck
+    tip only if the tip is not stuck)."""
     S[_FMAX, i] = _max(S[_FMAX, i], f)
+    if not stuck:
+        S[_FMAX_FREE, i] = _max(S[_FMAX_FREE, i], f)
 
 
 @njit(**_JIT)
@@ -589,16 +587,17 @@ def _peak(S, W, i, y2, f2, stuck):
     ys = _clip(0.5 * (y0 + y1) - d1 / (2.0 * a), y0, y2)
     fs = f0 + d1 * (ys - y0) + a * (ys - y0) * (ys - y1)
     fs = _min(fs, f1 + abs(f1 - f0) + abs(f2 - f1))
-    if top and _finite(fs):
-        _record_force(S, i, fs)
-        if not stuck:
-            S[_FMAX_FREE, i] = _max(S[_FMAX_FREE, i], fs)
+    if top and math.isfinite(fs):
+        _record_force(S, i, fs, stuck)
     W[0, i], W[1, i], W[2, i], W[3, i] = y1, y2, f1, f2
 
 
 # rows of the float state table S (see advance)
 (_Y, _H, _Q1, _Q2, _ALPHA, _RATE0, _RATE1, _YB, _GA, _GB, _FMAX, _FMAX_FREE, _FLAST,
  _FNLAST) = range(14)
+# entries of the row that carries a solve (EVAL_FIELDS, then the travel)
+(_R_OK, _R_U, _R_Q1, _R_Q2, _R_PX, _R_PY, _R_ALPHA, _R_FN, _R_FT, _R_FR, _R_EVENT, _R_BRANCH,
+ _R_MARGIN, _R_Y) = range(14)
 # rows of the integer state table N
 _CASE, _MODE, _OUTCOME, _STEPS, _STALLS, _SIDE, _BISECT = range(7)
 
@@ -609,7 +608,7 @@ def _trial_travel(S, N, i, tol):
     y, yb, ga, gb = S[_Y, i], S[_YB, i], S[_GA, i], S[_GB, i]
     w = yb - y
     t = ga / (ga - gb)
-    secant = (ga > 0.0) and (gb < 0.0) and _finite(t) and N[_BISECT, i] == 0
+    secant = (ga > 0.0) and (gb < 0.0) and math.isfinite(t) and N[_BISECT, i] == 0
     edge = _min(0.5 * tol, 0.25 * w)
     mode = N[_MODE, i]
     if mode == _STEP:
@@ -639,15 +638,13 @@ def _continues(S, i, y, ytry, q1, q2, alpha, ok, stepping, max_turn):
 def _accept(S, N, A, W, i, ytry, ev, stuck, max_travel):
     """``_Engine._accept`` of the solve ``ev`` (the Eval fields) at travel ``ytry``."""
     S[_Y, i] = ytry
-    A[0, i], A[1, i] = ev[1], ev[11]
-    S[_Q1, i], S[_Q2, i] = ev[2], ev[3]
-    S[_ALPHA, i], S[_FLAST, i] = ev[6], ev[9]
-    S[_FNLAST, i] = ev[7]
-    S[_GA, i] = ev[12]
-    _record_force(S, i, ev[9])
-    if not stuck:
-        S[_FMAX_FREE, i] = _max(S[_FMAX_FREE, i], ev[9])
-    _peak(S, W, i, ytry, ev[9], stuck)
+    A[0, i], A[1, i] = ev[_R_U], ev[_R_BRANCH]
+    S[_Q1, i], S[_Q2, i] = ev[_R_Q1], ev[_R_Q2]
+    S[_ALPHA, i], S[_FLAST, i] = ev[_R_ALPHA], ev[_R_FR]
+    S[_FNLAST, i] = ev[_R_FN]
+    S[_GA, i] = ev[_R_MARGIN]
+    _record_force(S, i, ev[_R_FR], stuck)
+    _peak(S, W, i, ytry, ev[_R_FR], stuck)
     N[_STEPS, i] += 1
     if S[_Y, i] > max_travel:
         N[_OUTCOME, i] = _MAX_TRAVEL
@@ -668,7 +665,7 @@ def _advance(S, N, A, W, i, mode, y, ytry, ev, good, turn, rates, hmax, stuck, l
     if good:
         _accept(S, N, A, W, i, ytry, ev, stuck, max_travel)
         S[_RATE0, i], S[_RATE1, i] = rates
-    calm = abs(ev[9] - f_old) <= 0.05 * _max(abs(ev[9]), f_old) + 1e-12
+    calm = abs(ev[_R_FR] - f_old) <= 0.05 * _max(abs(ev[_R_FR]), f_old) + 1e-12
     if mode == _STEP and good and (turn < 0.5 * max_turn) and calm:
         S[_H, i] = _min(2.0 * S[_H, i], hmax)
     if mode == _FIRE and good:

@@ -327,6 +327,10 @@ class _Engine:
     def __init__(self, p: C.Params, opts: Options, record: bool):
         self.p, self.opts, self.record = p, opts, record
         self.max_turn = np.radians(opts.max_turn_deg)
+        # the settings of grasplib.kernel.advance (see its cfg)
+        self.kernel_cfg = np.array([self.max_iter // 4, self.max_turn, opts.max_travel,
+                                    opts.static_friction, opts.eq5 == "derived",
+                                    opts.limit == "face", self.max_stalls], dtype=float)
         n = p.xc.size
         self.n = n
         self.rows: list = []
@@ -976,16 +980,15 @@ class _Engine:
         """Step grasps ``idx`` (circle, compiled cases) with :func:`grasplib.kernel.advance`
         until each has an event or a branch end, then handle those as :meth:`_iterate`
         does."""
-        p, opts = self.p, self.opts
+        p = self.p
+        # (y0 and elbow are set as grasps start: the table is taken now)
         table = np.stack([p.phi1, p.phi2, p.k1, p.k2, p.mu, p.r, p.xc, p.l, p.y0, p.elbow])
-        cfg = np.array([self.max_iter // 4, self.max_turn, opts.max_travel,
-                        opts.static_friction, opts.eq5 == "derived", opts.limit == "face",
-                        self.max_stalls], dtype=float)
-        out = np.empty((len(K.EVAL_FIELDS) + 1, idx.size))
-        status = K.advance(idx, table, self.S, self.N, self.A, self.W, tol, hmax, cfg, out)
+        out = np.empty((len(K.EVAL_FIELDS) + 1, idx.size))  # the fields, then the travel
+        status = K.advance(idx, table, self.S, self.N, self.A, self.W, tol, hmax,
+                           self.kernel_cfg, out)
         fire = status == K.STATUS_FIRE
         if fire.any():
-            cols = dict(zip(K.EVAL_FIELDS, out[:, fire], strict=False))
+            cols = dict(zip(K.EVAL_FIELDS, out[:-1, fire], strict=True))
             cols["ok"] = cols["ok"] != 0.0
             cols["event"] = cols["event"].astype(np.int8)
             self.fire(idx[fire], out[-1, fire], C.Eval(**cols))
