@@ -1,9 +1,14 @@
 """The compiled circle kernel (grasplib/kernel.py) against the numpy engine and contact.py.
 
-The kernel is a transcription of the circle's case solvers and of ``_Engine._iterate``; its
-claim is that it gives the same floating-point numbers. Every test here can fail: a result
-that differs in one bit, a case edited in contact.py but not in kernel.py, a grasp that
-depends on its batch, or a kernel that is silently not used.
+The kernel is a transcription of the circle's case solvers and of ``_Engine._iterate``. The
+two paths agree to round-off, not bit for bit: numpy's vectorised transcendental functions
+differ from the scalar libm in the last bit on some CPUs (AVX-512), and a last-bit
+difference travels through Newton iterations and event location. ``tests/roundoff.py``
+measures how far (one-ulp noise inside the numpy path) and holds the tolerances derived from
+it; a grasp that round-off decides (knife-edge) is identified and bounded. Every test here
+can still fail: a flipped comparison or sign in a case (far beyond round-off, on far more
+grasps than knife-edge ones), a grasp that depends on its batch (exact: the same path), or a
+kernel that is silently not used.
 """
 
 from __future__ import annotations
@@ -13,6 +18,7 @@ import importlib
 
 import numpy as np
 import pytest
+import roundoff as R
 
 from grasplib import contact as C
 from grasplib import kernel as K
@@ -25,8 +31,7 @@ from grasplib.simulate import Options
 SIM = importlib.import_module("grasplib.simulate")
 
 MU = 2.0
-FIELDS = ("outcome", "first_contact", "max_force", "max_force_free", "y_end", "theta1",
-          "theta2", "n_steps")
+FIELDS = R.INT_FIELDS + R.FLOAT_FIELDS
 INPUTS = ("phi1", "phi2", "k_ratio", "r", "x_c")
 
 
@@ -58,35 +63,61 @@ def _differ(a, b):
     return a != b
 
 
-def _assert_same_results(got, want, args, what):
-    """Every array field of two BatchResults equal; the message names the field and the
-    inputs of the first grasp that differs."""
-    for name in FIELDS:
-        a, b = getattr(got, name), getattr(want, name)
-        assert a is not None and b is not None, name
-        if a.dtype.kind == "f":
-            same = np.array_equal(a, b, equal_nan=True)
-        else:
-            same = a.shape == b.shape and bool(np.all(a == b))
-        if same:
-            continue
-        bad = np.nonzero(_differ(a, b))[0]
-        i = int(bad[0])
-        inputs = ", ".join(f"{k}={np.asarray(v).ravel()[i]!r}" for k, v in zip(INPUTS, args,
-                                                                               strict=True))
-        raise AssertionError(
-            f"{what}: field {name!r} differs in {bad.size} of {a.size} grasps; first at "
-            f"grasp {i} ({inputs}, mu={MU}): {a[i]!r} != {b[i]!r}")
+def _describe(got, want, args, i):
+    inputs = ", ".join(f"{k}={float(np.asarray(v).ravel()[i])!r}"
+                       for k, v in zip(INPUTS, args, strict=True))
+    fields = ", ".join(f"{name} {getattr(got, name)[i]!r} vs {getattr(want, name)[i]!r}"
+                       for name in FIELDS)
+    return f"grasp {i} ({inputs}, mu={MU}): {fields}"
 
 
-# -- 1, 2: compiled == numpy, bit for bit -----------------------------------------------------
+def _assert_equivalent(monkeypatch, got, want, args, options, what):
+    """Two BatchResults agree within round-off (:data:`roundoff.TOL`); the grasps that do
+    not are knife-edge (the numpy path moves them under one-ulp noise), at most
+    :data:`roundoff.MAX_KNIFE_EDGE` of the sample (at least one grasp allowed)."""
+    bad = R.compare(got, want)
+    if bad.size == 0:
+        return
+    n = np.asarray(want.outcome).size
+
+    def numpy_on(idx):
+        sub = [np.asarray(a)[idx] for a in args]
+        return _run(monkeypatch, sub, options, compiled=False)
+
+    edge = R.knife_edge(got, want, bad, numpy_on)
+    real = bad[~edge]
+    assert real.size == 0, (
+        f"{what}: {real.size} of {n} grasps differ beyond round-off and are not knife-edge; "
+        + "; ".join(_describe(got, want, args, int(i)) for i in real[:3]))
+    allowed = max(1, int(R.MAX_KNIFE_EDGE * n))
+    assert bad.size <= allowed, (
+        f"{what}: {bad.size} knife-edge grasps of {n} (at most {allowed}); "
+        + "; ".join(_describe(got, want, args, int(i)) for i in bad[:3]))
+
+
+# -- 0: the tolerance covers one-ulp noise ----------------------------------------------------
+
+def test_tolerance_covers_one_ulp_noise(monkeypatch):
+    """The numpy path against itself with 30 % of its transcendental results moved by one
+    ulp (what another CPU's numpy does, at a high rate) passes the comparison the compiled
+    path must pass: the tolerance is not tighter than round-off makes necessary."""
+    args = _sample(1500, seed=20240601)
+    plain = _run(monkeypatch, args, compiled=False)
+    with R.ulp_noise(0.3, seed=0):
+        noisy = _run(monkeypatch, args, compiled=False)
+    moved = sum(int(_differ(getattr(noisy, f), getattr(plain, f)).sum()) for f in FIELDS)
+    assert moved > 1000  # the noise really reaches the results
+    _assert_equivalent(monkeypatch, noisy, plain, args, None, "numpy vs numpy + 1-ulp noise")
+
+
+# -- 1, 2: compiled == numpy within round-off -------------------------------------------------
 
 def test_compiled_equals_numpy_default_options(monkeypatch):
-    """The compiled kernel gives the numpy engine's results bit for bit (default options)."""
+    """The compiled kernel gives the numpy engine's results within round-off (Options())."""
     args = _sample(1500, seed=20240601)
     fast = _run(monkeypatch, args, compiled=True)
     slow = _run(monkeypatch, args, compiled=False)
-    _assert_same_results(fast, slow, args, "compiled vs numpy, Options()")
+    _assert_equivalent(monkeypatch, fast, slow, args, None, "compiled vs numpy, Options()")
     # the sample must exercise the kernel, not only grasps that never touch the object
     assert np.isfinite(slow.max_force).sum() > 300
     assert len(np.unique(slow.outcome)) >= 6
@@ -106,12 +137,12 @@ OPTION_VARIANTS = {
 
 @pytest.mark.parametrize("name", list(OPTION_VARIANTS))
 def test_compiled_equals_numpy_options(monkeypatch, name):
-    """The compiled kernel gives the numpy engine's results bit for bit under each option."""
+    """The compiled kernel gives the numpy engine's results within round-off, per option."""
     opts = OPTION_VARIANTS[name]
     args = _sample(300, seed=1000 + list(OPTION_VARIANTS).index(name))
     fast = _run(monkeypatch, args, opts, compiled=True)
     slow = _run(monkeypatch, args, opts, compiled=False)
-    _assert_same_results(fast, slow, args, f"compiled vs numpy, {opts}")
+    _assert_equivalent(monkeypatch, fast, slow, args, opts, f"compiled vs numpy, {opts}")
     assert np.isfinite(slow.max_force).sum() > 50
 
 
@@ -255,49 +286,106 @@ KERNEL_OPTIONS = {
 }
 
 
-def _same_bits(a, b):
-    """Equal floats, zeros of the same sign, NaN equal to NaN."""
-    a, b = float(a), float(b)
-    if np.isnan(a) or np.isnan(b):
-        return np.isnan(a) and np.isnan(b)
-    return a == b and np.signbit(a) == np.signbit(b)
+#: (atol, rtol) of the case solvers' float fields (lengths in l, angles in rad, forces in
+#: k2 / l, the margin dimensionless): 100 times the largest spread that one-ulp noise at 30 %
+#: caused in contact.evaluate on these states (default options, four seeds; abs / relative
+#: where |value| > 1e-3: angles 2.2e-13 / 1.5e-12, points 1.6e-13 / 6.1e-13, forces 1.0e-11 /
+#: 2.2e-11, margin 6.4e-14 / 9.8e-12), rounded up to a power of ten; the branch exactly
+EVAL_TOL = {"u": (1e-10, 1e-9), "q1": (1e-10, 1e-9), "q2": (1e-10, 1e-9),
+            "alpha": (1e-10, 1e-9), "px": (1e-10, 1e-10), "py": (1e-10, 1e-10),
+            "fN": (1e-9, 1e-8), "fT": (1e-9, 1e-8), "fR": (1e-9, 1e-8),
+            "branch": (0.0, 0.0), "margin": (1e-11, 1e-9)}
+#: largest share of the (synthetic, event-stratified) states that round-off may decide
+MAX_UNSTABLE_STATES = 0.01
+
+
+def _kernel_eval(case, st, opts):
+    """kernel._evaluate on every state of ``st``: a dict of arrays named as Eval's fields."""
+    P, A = np.ascontiguousarray(st["P"]), np.ascontiguousarray(st["A"])
+    mu_static, derived, face = opts.static_friction, opts.eq5 == "derived", opts.limit == "face"
+    rows = [K._evaluate(case, P, i, st["y"][i], A, st["q1"][i], st["q2"][i], st["fn"][i],
+                        mu_static, derived, face) for i in range(st["y"].size)]
+    assert all(len(row) == len(K.EVAL_FIELDS) for row in rows)
+    cols = np.array(rows, dtype=float).T
+    return dict(zip(K.EVAL_FIELDS, cols, strict=True))
+
+
+def _eval_dict(ev):
+    return {name: np.asarray(getattr(ev, name), dtype=float) for name in K.EVAL_FIELDS}
+
+
+def _eval_mismatch(got, want):
+    """Mask of the states where two case solutions differ beyond round-off: ``ok``,
+    ``event`` unequal, or (where both are ok) a float field outside :data:`EVAL_TOL`."""
+    bad = (got["ok"] != want["ok"]) | (got["event"] != want["event"])
+    both_ok = (got["ok"] != 0) & (want["ok"] != 0) & ~bad
+    for name, (atol, rtol) in EVAL_TOL.items():
+        a, b = got[name], want[name]
+        with np.errstate(invalid="ignore"):
+            near = (np.abs(a - b) <= atol + rtol * np.abs(b)) | (a == b)
+        bad |= both_ok & ~(near | (np.isnan(a) & np.isnan(b)))
+    return bad
+
+
+def _unstable(case, st, opts, want, seeds=(11, 12, 13, 14)):
+    """States round-off decides: on an event threshold (margin within round-off of zero),
+    or moved beyond round-off by one-ulp noise (30 %) in contact.evaluate itself."""
+    moved = np.abs(want["margin"]) <= EVAL_TOL["margin"][0]
+    for seed in seeds:
+        with R.ulp_noise(0.3, seed):
+            moved |= _eval_mismatch(_eval_dict(_numpy_eval(case, st, opts)), want)
+    return moved
+
+
+def _describe_state(st, i):
+    state = ", ".join(f"{f}={st['P'][k, i]!r}" for k, f in enumerate(PARAM_FIELDS))
+    aux = ", ".join(f"{f}={st['A'][k, i]!r}" for k, f in enumerate(AUX_ROWS))
+    return (f"y={st['y'][i]!r}, {state}, {aux}, q1={st['q1'][i]!r}, q2={st['q2'][i]!r}, "
+            f"fn={st['fn'][i]!r}")
+
+
+def _assert_same_solutions(got, want, st, unstable, label):
+    """Two case solutions agree within round-off but on states round-off decides, which are
+    at most :data:`MAX_UNSTABLE_STATES` of the sample."""
+    bad = _eval_mismatch(got, want)
+    real = np.nonzero(bad & ~unstable)[0]
+    if real.size:
+        i = int(real[0])
+        fields = ", ".join(f"{n} {got[n][i]!r} vs {want[n][i]!r}" for n in K.EVAL_FIELDS)
+        raise AssertionError(f"{label}: {real.size} of {st['y'].size} states differ beyond "
+                             f"round-off; first: {fields} at {_describe_state(st, i)}")
+    n_unstable = int((bad & unstable).sum())
+    assert n_unstable <= MAX_UNSTABLE_STATES * st["y"].size, (label, n_unstable)
+
+
+@pytest.mark.parametrize("case", list(CASE_IDS), ids=list(CASE_IDS.values()))
+def test_case_tolerance_covers_one_ulp_noise(engine_states, case):
+    """contact.evaluate against itself under one-ulp noise (30 %, a seed the stability check
+    does not use) passes the comparison the kernel's case solvers must pass."""
+    st = _states(case, engine_states, seed=case)
+    plain = _eval_dict(_numpy_eval(case, st, Options()))
+    with R.ulp_noise(0.3, seed=0):
+        noisy = _eval_dict(_numpy_eval(case, st, Options()))
+    assert (noisy["fR"] != plain["fR"]).sum() > 100  # the noise reaches the solutions
+    unstable = _unstable(case, st, Options(), plain)
+    _assert_same_solutions(noisy, plain, st, unstable, f"case {CASE_IDS[case]}, noise")
 
 
 @pytest.mark.parametrize("opt_name", list(KERNEL_OPTIONS))
 @pytest.mark.parametrize("case", list(CASE_IDS), ids=list(CASE_IDS.values()))
 def test_kernel_case_equals_contact_evaluate(engine_states, case, opt_name):
-    """kernel._evaluate equals contact.evaluate on every Eval field, bit for bit; this fails
-    when someone edits a case in contact.py but not its transcription in kernel.py."""
+    """kernel._evaluate equals contact.evaluate on every Eval field within round-off; this
+    fails when someone edits a case in contact.py but not its transcription in kernel.py."""
     opts = KERNEL_OPTIONS[opt_name]
     st = _states(case, engine_states, seed=case)
-    ev = _numpy_eval(case, st, opts)
-    P, A = np.ascontiguousarray(st["P"]), np.ascontiguousarray(st["A"])
-    mu_static, derived, face = opts.static_friction, opts.eq5 == "derived", opts.limit == "face"
-    n = st["y"].size
-    assert n >= 300, n
-    events, oks = set(), set()
-    for i in range(n):
-        got = K._evaluate(case, P, i, st["y"][i], A, st["q1"][i], st["q2"][i], st["fn"][i],
-                          mu_static, derived, face)
-        assert len(got) == len(K.EVAL_FIELDS)
-        for name, g in zip(K.EVAL_FIELDS, got, strict=True):
-            w = getattr(ev, name)[i]
-            if name == "ok":
-                same = bool(g) == bool(w)
-            elif name == "event":
-                same = int(g) == int(w)
-            else:
-                same = _same_bits(g, w)
-            if not same:
-                state = ", ".join(f"{f}={st['P'][k, i]!r}" for k, f in enumerate(PARAM_FIELDS))
-                aux = ", ".join(f"{f}={st['A'][k, i]!r}" for k, f in enumerate(AUX_ROWS))
-                raise AssertionError(
-                    f"case {CASE_IDS[case]}, {opt_name}: field {name!r} kernel {g!r} != "
-                    f"contact.evaluate {w!r} at y={st['y'][i]!r}, {state}, {aux}, "
-                    f"q1={st['q1'][i]!r}, q2={st['q2'][i]!r}, fn={st['fn'][i]!r}")
-        events.add(int(ev.event[i]))
-        oks.add(bool(ev.ok[i]))
+    assert st["y"].size >= 300, st["y"].size
+    want = _eval_dict(_numpy_eval(case, st, opts))
+    got = _kernel_eval(case, st, opts)
+    bad = _eval_mismatch(got, want)
+    unstable = _unstable(case, st, opts, want) if bad.any() else bad
+    _assert_same_solutions(got, want, st, unstable, f"case {CASE_IDS[case]}, {opt_name}")
     # coverage: the states must trigger events, not only plain steps
+    events, oks = set(want["event"].astype(int)), set(want["ok"].astype(bool))
     assert len(events - {0}) >= 2, (CASE_IDS[case], events)
     assert 0 in events
     if case == int(Case.LINK2):
