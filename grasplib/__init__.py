@@ -10,7 +10,16 @@ environments: grasper compliance and configuration optimization*.
 
 from .codes import Case, ContactKind, Event, Outcome
 from .geometry import Finger
-from .simulate import OUTCOMES, BatchResult, Grasp, History, Options, simulate, simulate_batch
+from .simulate import (
+    OUTCOMES,
+    BatchResult,
+    Grasp,
+    History,
+    Options,
+    set_compiled,
+    simulate,
+    simulate_batch,
+)
 from .sweep import GraspRange, Sweep, grasp_range, load_sweep, sweep_length, sweep_width
 
 __version__ = "0.1.0"
@@ -20,6 +29,7 @@ __all__ = [
     "Options",
     "simulate",
     "simulate_batch",
+    "set_compiled",
     "grasp_range",
     "Grasp",
     "GraspRange",

@@ -7,6 +7,7 @@ import json
 import math
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 __all__ = ["main", "build_parser"]
@@ -66,7 +67,7 @@ def _writable_output(flag: str, out: Path) -> Path:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from .sweep import default_path, sweep_length, sweep_width
+    from .sweep import SweepWriteWarning, default_path, sweep_length, sweep_width
 
     _flag_range("--step-deg", args.step_deg, 0.1, 90.0)
     _flag_range("--aspect-step", args.aspect_step, 0.001, 2.5)
@@ -77,11 +78,20 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     out = _writable_output("--out", Path(args.out) if args.out else default_path(args.kind))
     common = {"phi1": angles, "mu": args.mu, "jobs": args.jobs,
               "progress": not args.no_progress, "out": out}
-    if args.kind == "length":
-        sweep = sweep_length(phi2=angles, **common)
-    else:
-        aspect = np.round(np.arange(0.5, 3.0 + 1e-9, args.aspect_step), 10)
-        sweep = sweep_width(aspect=aspect, **common)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        if args.kind == "length":
+            sweep = sweep_length(phi2=angles, **common)
+        else:
+            aspect = np.round(np.arange(0.5, 3.0 + 1e-9, args.aspect_step), 10)
+            sweep = sweep_width(aspect=aspect, **common)
+    for w in caught:  # the write checked up front may still fail (a full disk)
+        if isinstance(w.message, SweepWriteWarning):
+            cause = w.message.cause
+            print(f"error: {w.message.path}: not written ({cause.strerror or cause})",
+                  file=sys.stderr)
+            return 1
+        warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     t = sweep.meta["timing"]
     fails = int(sweep.data["n_solver_failures"].sum())
     n_cfg = int((sweep.data["n_x"] > 0).sum())

@@ -10,7 +10,9 @@ those events with its vectorised methods, as before, and calls the kernel again.
 
 The case solvers here are the circle's closed forms and Newton iterations of
 :mod:`grasplib.contact`, written operation for operation as they are there, so the results
-are the same floating-point numbers (the tests check this on random grasps): the contact
+agree to round-off (bit for bit on CPUs where numpy's transcendental functions round as
+libm's do; on others, such as AVX-512 ones, in the last bits: ``tests/test_kernel.py``
+checks the agreement within tolerances derived from one-ulp perturbations): the contact
 equations still have one definition each, in :mod:`grasplib.contact`; this is their compiled
 transcription for the circle. A change to a case's equations there must be made here too;
 ``tests/test_kernel.py`` fails until it is.
@@ -19,9 +21,9 @@ Only the circle and the cases tip stick, tip slide, link 2 and joint 2 are compi
 is an ordinary case only with ``Options(link1='repeat')``, and other shapes go through their
 Python primitives); the engine steps everything else itself.
 
-Compiled with numba (``cache=True``: the machine code is stored beside this file, or in
-numba's user cache, and reused by later processes). ``error_model='numpy'`` gives a division
-by zero IEEE infinities and NaNs, as numpy does.
+Compiled with numba through :func:`grasplib._jit.jit` (``error_model='numpy'``: a division
+by zero gives IEEE infinities and NaNs, as numpy does; the machine code cached on disk where
+a cache can be written, and reused by later processes).
 """
 
 from __future__ import annotations
@@ -29,14 +31,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ._jit import jit
 from .codes import Case, Event, Outcome
 
 __all__ = ["COMPILED_CASES", "STATUS_FIRE", "STATUS_DEAD", "STATUS_DONE", "EVAL_FIELDS",
            "advance"]
-
-_JIT = {"cache": True, "error_model": "numpy", "nogil": True}
 
 #: Contact cases this kernel steps (the engine steps the others).
 COMPILED_CASES = (int(Case.TIP_STICK), int(Case.TIP_SLIDE), int(Case.LINK2),
@@ -66,7 +66,7 @@ _NAN = np.nan
 
 # -- numpy's elementwise rules for scalars -------------------------------------------------------
 
-@njit(**_JIT)
+@jit
 def _max(a, b):
     """``np.maximum``: NaN if either is NaN."""
     if a != a or b != b:
@@ -74,7 +74,7 @@ def _max(a, b):
     return a if a >= b else b
 
 
-@njit(**_JIT)
+@jit
 def _min(a, b):
     """``np.minimum``: NaN if either is NaN."""
     if a != a or b != b:
@@ -82,7 +82,7 @@ def _min(a, b):
     return a if a <= b else b
 
 
-@njit(**_JIT)
+@jit
 def _fmin(a, b):
     """``np.fmin``: a NaN is ignored."""
     if a != a:
@@ -92,19 +92,19 @@ def _fmin(a, b):
     return a if a <= b else b
 
 
-@njit(**_JIT)
+@jit
 def _clip(a, lo, hi):
     """``np.clip``."""
     return _min(_max(a, lo), hi)
 
 
-@njit(**_JIT)
+@jit
 def _wrap(a):
     """:func:`grasplib.geometry.wrap_angle`."""
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
 
 
-@njit(**_JIT)
+@jit
 def _stalled(best, since, fabs, full):
     """:func:`grasplib.contact._stalled` for one entry."""
     if fabs < 0.5 * best:
@@ -113,7 +113,7 @@ def _stalled(best, since, fabs, full):
     return best, since, since >= _STALL_ITERATIONS
 
 
-@njit(**_JIT)
+@jit
 def _params(P, i):
     """Column ``i`` of the parameter table: phi1, phi2, k1, k2, mu, r, xc, l, y0, elbow."""
     return (P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i], P[6, i], P[7, i], P[8, i],
@@ -122,7 +122,7 @@ def _params(P, i):
 
 # -- geometry (circle) ------------------------------------------------------------------------
 
-@njit(**_JIT)
+@jit
 def _tip_ik(x2, y2, l, elbow):
     """:func:`grasplib.geometry.tip_inverse_kinematics`."""
     cg = (x2 * x2 + y2 * y2) / (2.0 * l * l) - 1.0
@@ -132,7 +132,7 @@ def _tip_ik(x2, y2, l, elbow):
     return q1, q1 + gamma, ok
 
 
-@njit(**_JIT)
+@jit
 def _link1_margin(q1, cx, cy, r, l):
     """:func:`grasplib.contact.link1_margin` (circle)."""
     d = -cx * np.sin(q1) + cy * np.cos(q1)
@@ -142,7 +142,7 @@ def _link1_margin(q1, cx, cy, r, l):
     return 1.0
 
 
-@njit(**_JIT)
+@jit
 def _limit_margin(q1, q2, face):
     """:func:`grasplib.contact.limit_margin`."""
     m = q1
@@ -151,24 +151,24 @@ def _limit_margin(q1, q2, face):
     return m
 
 
-@njit(**_JIT)
+@jit
 def _margin4(a, b, c, d):
     """:func:`grasplib.contact._margin` of four parts."""
     return _clip(_min(_min(_min(a, b), c), d), -1.0, 1.0)
 
 
-@njit(**_JIT)
+@jit
 def _margin5(a, b, c, d, e):
     """:func:`grasplib.contact._margin` of five parts."""
     return _clip(_min(_min(_min(_min(a, b), c), d), e), -1.0, 1.0)
 
 
-@njit(**_JIT)
+@jit
 def _elbow_branch(q1, xc, cy):
     return 1.0 if q1 >= np.arctan2(cy, xc) else -1.0
 
 
-@njit(**_JIT)
+@jit
 def _elbow_angle(xc, l, cy, dist, branch):
     """:func:`grasplib.contact._elbow_angle`."""
     rc = np.hypot(xc, cy)
@@ -180,7 +180,7 @@ def _elbow_angle(xc, l, cy, dist, branch):
 # Each returns the Eval fields (ok, u, q1, q2, px, py, alpha, fN, fT, fR, event, branch,
 # margin) for grasp i at travel y; P is the parameter table (see advance).
 
-@njit(**_JIT)
+@jit
 def _eval_tip_stick(P, i, y, u, sigma, psx, psy, ys, alpha_s, mu_static, face):
     phi1, phi2, k1, k2, mu, r, xc, l, y0, elbow = _params(P, i)
     cy = y0 - y
@@ -221,7 +221,7 @@ def _eval_tip_stick(P, i, y, u, sigma, psx, psy, ys, alpha_s, mu_static, face):
             _margin4(s2, two, lim, cone))
 
 
-@njit(**_JIT)
+@jit
 def _tip_slide_residual(P, i, y, z, sigma, derived):
     """:func:`grasplib.contact._tip_slide_residual` (circle)."""
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(P, i)
@@ -246,7 +246,7 @@ def _tip_slide_residual(P, i, y, z, sigma, derived):
     return f
 
 
-@njit(**_JIT)
+@jit
 def _tip_slide_jacobian(P, i, z, sigma, derived):
     """:func:`grasplib.contact._tip_slide_jacobian` (circle)."""
     phi1, phi2, k1, k2, mu, r, _, l, _, _ = _params(P, i)
@@ -285,7 +285,7 @@ def _tip_slide_jacobian(P, i, z, sigma, derived):
     return jac
 
 
-@njit(**_JIT)
+@jit
 def _solve_tip_slide(P, i, y, z0, sigma, derived, maxit=40, tol=1e-12):
     """:func:`grasplib.contact.solve_tip_slide` for one grasp."""
     z = z0.copy()
@@ -317,7 +317,7 @@ def _solve_tip_slide(P, i, y, z0, sigma, derived, maxit=40, tol=1e-12):
     return z, ok
 
 
-@njit(**_JIT)
+@jit
 def _eval_tip_slide(P, i, y, u, sigma, q1_last, q2_last, fn_last, derived, face):
     phi1, phi2, _, k2, mu, r, xc, l, y0, _ = _params(P, i)
     z0 = np.empty(4)
@@ -353,7 +353,7 @@ def _eval_tip_slide(P, i, y, u, sigma, q1_last, q2_last, fn_last, derived, face)
     return (ok, alpha, q1, q2, px, py, alpha, fN, fT, fR, ev, sigma, margin)
 
 
-@njit(**_JIT)
+@jit
 def _link2_state(P, i, y, s, branch):
     """:func:`grasplib.contact._link2_state`: ``(q1, q2, res)``."""
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(P, i)
@@ -368,7 +368,7 @@ def _link2_state(P, i, y, s, branch):
     return q1, q2, res
 
 
-@njit(**_JIT)
+@jit
 def _newton_s(P, i, y, branch, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4):
     """:func:`grasplib.contact._newton` on the residual of :func:`_link2_state` in ``s``."""
     u = u0
@@ -408,7 +408,7 @@ def _newton_s(P, i, y, branch, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=
     return u, ok
 
 
-@njit(**_JIT)
+@jit
 def _link2_residual_slope(P, i, y, q1):
     """:func:`grasplib.contact._link2_residual_slope`."""
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(P, i)
@@ -434,7 +434,7 @@ def _link2_residual_slope(P, i, y, q1):
     return (k1 * th1 + fN * lever) / k2, (k1 + dfN * lever + fN * dlever) / k2
 
 
-@njit(**_JIT)
+@jit
 def _newton_q(P, i, y, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4):
     """:func:`grasplib.contact._newton_slope` on :func:`_link2_residual_slope`."""
     u = u0
@@ -467,7 +467,7 @@ def _newton_q(P, i, y, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4):
     return u, ok
 
 
-@njit(**_JIT)
+@jit
 def _link2_at_angle(P, i, y, q1):
     """:func:`grasplib.contact.link2_at_angle` (circle): ``(s, q2)``."""
     _, _, _, _, _, r, xc, l, y0, _ = _params(P, i)
@@ -480,7 +480,7 @@ def _link2_at_angle(P, i, y, q1):
     return s, q2
 
 
-@njit(**_JIT)
+@jit
 def _eval_link2(P, i, y, u, sigma, face):
     """:func:`grasplib.contact._eval_link2` (circle)."""
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(P, i)
@@ -520,7 +520,7 @@ def _eval_link2(P, i, y, u, sigma, face):
     return (ok, uu, q1, q2, px, py, q2, fN, mu * fN, fR, ev, branch, margin)
 
 
-@njit(**_JIT)
+@jit
 def _eval_joint2(P, i, y, u, sigma, face):
     """:func:`grasplib.contact._eval_joint2` (circle)."""
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(P, i)
@@ -553,7 +553,7 @@ def _eval_joint2(P, i, y, u, sigma, face):
     return (ok, u, q1, q2, j2x, j2y, alpha, fN, mu * fN, fR, ev, sigma, margin)
 
 
-@njit(**_JIT)
+@jit
 def _evaluate(case, P, i, y, A, q1_last, q2_last, fn_last, mu_static, derived, face):
     """:func:`grasplib.contact.evaluate` for grasp ``i`` (a compiled case)."""
     u, sigma, psx, psy, ys, alpha_s = A[0, i], A[1, i], A[2, i], A[3, i], A[4, i], A[5, i]
@@ -568,7 +568,7 @@ def _evaluate(case, P, i, y, A, q1_last, q2_last, fn_last, mu_static, derived, f
 
 # -- one trial (simulate._Engine._iterate and the methods it calls) ------------------------------
 
-@njit(**_JIT)
+@jit
 def _record_force(S, i, f, stuck):
     """``_Engine._record_force``: raise the peak forces to ``f`` (the one without the stuck
     tip only if the tip is not stuck)."""
@@ -577,7 +577,7 @@ def _record_force(S, i, f, stuck):
         S[_FMAX_FREE, i] = _max(S[_FMAX_FREE, i], f)
 
 
-@njit(**_JIT)
+@jit
 def _peak(S, W, i, y2, f2, stuck):
     """``_Engine._peak``: the parabola through the last three accepted states."""
     y0, y1, f0, f1 = W[0, i], W[1, i], W[2, i], W[3, i]
@@ -602,7 +602,7 @@ def _peak(S, W, i, y2, f2, stuck):
 _CASE, _MODE, _OUTCOME, _STEPS, _STALLS, _SIDE, _BISECT = range(7)
 
 
-@njit(**_JIT)
+@jit
 def _trial_travel(S, N, i, tol):
     """``_Engine._bracket_trial`` and the choice of the trial travel: ``(ytry, secant)``."""
     y, yb, ga, gb = S[_Y, i], S[_YB, i], S[_GA, i], S[_GB, i]
@@ -618,7 +618,7 @@ def _trial_travel(S, N, i, tol):
     return yb, secant
 
 
-@njit(**_JIT)
+@jit
 def _continues(S, i, y, ytry, q1, q2, alpha, ok, stepping, max_turn):
     """``_Engine._continues``: ``(ok, turn, rate0, rate1)``."""
     d1 = _wrap(q1 - S[_Q1, i])
@@ -634,7 +634,7 @@ def _continues(S, i, y, ytry, q1, q2, alpha, ok, stepping, max_turn):
     return ok, turn, d1 / dy, d2 / dy
 
 
-@njit(**_JIT)
+@jit
 def _accept(S, N, A, W, i, ytry, ev, stuck, max_travel):
     """``_Engine._accept`` of the solve ``ev`` (the Eval fields) at travel ``ytry``."""
     S[_Y, i] = ytry
@@ -650,7 +650,7 @@ def _accept(S, N, A, W, i, ytry, ev, stuck, max_travel):
         N[_OUTCOME, i] = _MAX_TRAVEL
 
 
-@njit(**_JIT)
+@jit
 def _advance(S, N, A, W, i, mode, y, ytry, ev, good, turn, rates, hmax, stuck, l, cfg):
     """``_Engine._advance``: accept a good solve, adapt the step; True where the branch ends
     in a run of steps without progress."""
@@ -674,7 +674,7 @@ def _advance(S, N, A, W, i, mode, y, ytry, ev, good, turn, rates, hmax, stuck, l
     return fold
 
 
-@njit(**_JIT)
+@jit
 def _narrow(S, N, i, mode, ytry, margin, ok, trig, good, secant, width, tol):
     """``_Engine._narrow``: open, narrow and close the event bracket."""
     stepping, bracket = mode == _STEP, mode == _BRACKET
@@ -702,7 +702,7 @@ def _narrow(S, N, i, mode, ytry, margin, ok, trig, good, secant, width, tol):
         N[_MODE, i] = _FIRE
 
 
-@njit(**_JIT)
+@jit
 def _trial(P, S, N, A, W, i, tol, hmax, cfg, ev):
     """One ``_Engine._iterate`` trial of grasp ``i``: returns 1 to fire (the state at the
     event in ``ev``: the Eval fields and the travel), 2 if the branch ends, 0 to go on."""
@@ -729,7 +729,7 @@ def _trial(P, S, N, A, W, i, tol, hmax, cfg, ev):
     return 0
 
 
-@njit(**_JIT)
+@jit
 def advance(idx: np.ndarray, P: np.ndarray, S: np.ndarray, N: np.ndarray, A: np.ndarray,
             W: np.ndarray, tol: np.ndarray, hmax: np.ndarray, cfg: np.ndarray,
             out: np.ndarray) -> np.ndarray:

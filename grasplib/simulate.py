@@ -25,7 +25,10 @@ whatever their mode; ``_iterate`` then moves each grasp on:
 
 For a circle (and no recorded history) the trials of the cases tip stick, tip slide, link 2
 and joint 2 run compiled, grasp after grasp (:func:`grasplib.kernel.advance`, a transcription of
-``_iterate`` and of those cases that gives the same numbers bit for bit): each grasp is stepped
+``_iterate`` and of those cases that gives the same numbers to round-off: to the last bit where
+numpy's vectorised sine, cosine and arc tangent round as the scalar libm does, in the last bits
+on CPUs where they do not, such as AVX-512 ones; :func:`set_compiled` switches the kernel off,
+as a check): each grasp is stepped
 until it has an event to fire or a branch end, which ``_iterate_compiled`` then hands to
 ``fire`` and ``branch_end`` as above. Small batches no longer pay numpy's fixed cost per call
 and per trial. The per-grasp state lives in tables (``S``, ``N``, ``A``, ``W``) whose rows are
@@ -84,6 +87,7 @@ from .geometry import (
 from .shapes import Circle, Shape
 
 __all__ = [
+    "set_compiled",
     "Options",
     "OUTCOMES",
     "SUCCESS_OUTCOMES",
@@ -308,6 +312,15 @@ _HANDLERS = {
     C.E_LOCK: "_on_lock",
     C.E_SEPARATE: "_on_separate",
 }
+
+
+def set_compiled(on: bool) -> None:
+    """Step circles with the compiled kernel (``True``, the default) or with the numpy engine
+    alone (``False``: the same results to round-off, slower; a check of the kernel), for
+    the rest of this process."""
+    if not isinstance(on, bool):
+        raise TypeError(f"on must be True or False, got {on!r}")
+    _Engine.compiled = on
 
 
 class _Engine:

@@ -47,6 +47,7 @@ __all__ = [
     "StaleSweepError",
     "CorruptSweepError",
     "SweepCacheWarning",
+    "SweepWriteWarning",
     "cache_paths",
     "user_cache_dir",
     "sweep_length",
@@ -266,7 +267,7 @@ CHUNK_GRASPS = 65_000
 #: Caches shipped inside an installed package (``grasplib/data/`` in the wheel; read only).
 SHIPPED_DATA_DIR = _PACKAGE_DIR / "data"
 _SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "shapes.py", "contact.py", "simulate.py",
-                 "kernel.py")
+                 "kernel.py", "_jit.py")
 _CODE_FILL = -1
 _PER_X = ("outcome", "first_contact", "max_force", "max_force_free")
 _PER_CONFIG = ("x_c_max", "mean_force", "mean_force_free", "n_success", "n_solver_failures",
@@ -286,6 +287,15 @@ class CorruptSweepError(StaleSweepError):
 
 class SweepCacheWarning(UserWarning):
     """A cache problem that was worked around (corrupt file recomputed, file not written)."""
+
+
+class SweepWriteWarning(SweepCacheWarning):
+    """The sweep was computed but could not be written to :attr:`path` (:attr:`cause`, the
+    ``OSError``); the result is returned uncached. The command line turns it into an error."""
+
+    def __init__(self, message: str, path: Path, cause: OSError):
+        super().__init__(message)
+        self.path, self.cause = Path(path), cause
 
 
 @dataclass
@@ -522,8 +532,9 @@ def _empty_chunk(shape: tuple[int, ...], n_x: int) -> dict[str, np.ndarray]:
 
 def source_hash() -> str:
     """SHA-256 of the solver sources (:data:`_SOURCE_FILES`: validation, codes, geometry,
-    shapes, contact, simulate, kernel) and of every function of this module that shapes the
-    cached numbers (:data:`_HASHED_FUNCTIONS`): any change to them makes cached sweeps stale."""
+    shapes, contact, simulate, kernel, the compile options) and of every function of this
+    module that shapes the cached numbers (:data:`_HASHED_FUNCTIONS`): any change to them
+    makes cached sweeps stale."""
     h = hashlib.sha256()
     here = _PACKAGE_DIR
     for name in _SOURCE_FILES:
@@ -1077,8 +1088,9 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
         try:
             save_sweep(sweep, out_path)
         except OSError as exc:
-            warnings.warn(f"grasplib: cannot write {out_path} ({exc}); the result is returned "
-                          "but not cached", SweepCacheWarning, stacklevel=3)
+            warnings.warn(SweepWriteWarning(f"grasplib: cannot write {out_path} ({exc}); the "
+                                            "result is returned but not cached", out_path, exc),
+                          stacklevel=3)
         else:
             shutil.rmtree(partial, ignore_errors=True)
     return sweep
@@ -1299,7 +1311,8 @@ _HASHED_FUNCTIONS = (range_measures, _finger, _unit, _n_positions, _Chunk, _simu
 #: The rest of the module (it reads, writes, checks, reports or schedules; never computes a
 #: cached number). tests/test_hardening.py checks that every definition is in one of the two.
 _NOT_HASHED = ("grasp_range", "batch_ranges", "GraspRange", "Sweep", "StaleSweepError",
-               "CorruptSweepError", "SweepCacheWarning", "_n_estimate", "source_hash",
+               "CorruptSweepError", "SweepCacheWarning", "SweepWriteWarning",
+               "_n_estimate", "source_hash",
                "_package_version", "_inputs", "_digest", "_differences", "user_cache_dir",
                "_in_checkout", "default_path", "cache_paths", "_partial_dir", "_atomic_savez",
                "_data_digest", "save_sweep", "_Bad", "_load_npz", "_parse_meta",

@@ -241,6 +241,30 @@ def test_cli_unwritable_out_has_no_traceback(tmp_path: Path) -> None:
     assert "--out" in proc.stderr and "not a directory" in proc.stderr
 
 
+def test_cli_exits_nonzero_when_the_write_fails_after_the_check(tmp_path, monkeypatch,
+                                                                 capsys) -> None:
+    """A full disk after the up-front check: one line naming the file and the cause, exit
+    1, no claim that the file was written (the library call itself only warns)."""
+    import errno
+
+    def full_disk(sweep, path):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+
+    monkeypatch.setattr(sw, "save_sweep", full_disk)
+    out = tmp_path / "sweep.npz"
+    code = main(["sweep", "length", "--step-deg", "90", "--jobs", "1", "--no-progress",
+                 "--out", str(out)])
+    captured = capsys.readouterr()
+    assert code == 1, captured
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and str(out) in err[0] and "No space left" in err[0], err
+    assert "->" not in captured.out and not out.exists()
+    with pytest.warns(sw.SweepWriteWarning, match="No space left"):
+        s = sw.sweep_length(phi1=(90.0,), phi2=(0.0,), k_ratio=(10.0,), r=(0.5,), jobs=1,
+                            progress=False, out=out)
+    assert s["x_c_max"].size == 1
+
+
 # -- caches ---------------------------------------------------------------------------------
 
 def _rewrite(path: Path, change) -> None:
@@ -464,8 +488,9 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path: Path) -> None:
 # -- installed as a package -----------------------------------------------------------------
 
 INSTALLED_CHECK = r"""
-import json, sys
+import json, sys, warnings
 from pathlib import Path
+warnings.simplefilter("always")                   # every warning shown, to count them
 import grasplib, grasplib.sweep as sw
 site = Path(sys.argv[1]).resolve()
 assert Path(grasplib.__file__).resolve().is_relative_to(site), grasplib.__file__
@@ -474,13 +499,18 @@ s = sw.load_sweep("length", recompute=False)       # the shipped cache, validate
 w = sw.load_sweep("width", recompute=False)
 small = sw.load_sweep("length", phi1=(60.0,), phi2=(0.0,), k_ratio=(10.0,), r=(0.5,),
                       jobs=1, progress=False)       # not shipped: recomputed, cached per user
+gr = grasplib.grasp_range(grasplib.Finger(25, 45, 0.1), 0.5)
 print(json.dumps({"paths": paths, "shape": list(s["x_c_max"].shape),
                   "width": list(w["x_c_max"].shape), "written": str(sw.default_path("length")),
-                  "small": float(small["x_c_max"].ravel()[0])}))
+                  "small": float(small["x_c_max"].ravel()[0]), "range": gr.x_c_max}))
 """
 
 
 def test_installed_wheel_finds_the_caches_and_never_writes_into_site_packages(tmp_path):
+    """A wheel installed where numba can write no cache either (a regular file where the
+    package's __pycache__ and numba's user cache would go, which binds root too): grasplib
+    imports, warns once, computes in memory, reads the shipped sweeps and writes its own only
+    under $XDG_CACHE_HOME/grasplib."""
     src = tmp_path / "src"
     src.mkdir()
     for name in ("pyproject.toml", "README.md"):
@@ -500,22 +530,32 @@ def test_installed_wheel_finds_the_caches_and_never_writes_into_site_packages(tm
     site = tmp_path / "site"
     subprocess.run([*pip, "install", "--no-deps", "--no-compile", "--target", str(site),
                     str(wheel)], check=True, timeout=120, capture_output=True)
-    before = sorted(p.relative_to(site) for p in site.rglob("*") if "__pycache__" not in p.parts)
-    elsewhere, xdg = tmp_path / "elsewhere", tmp_path / "xdg"
-    elsewhere.mkdir()
-    env = {**os.environ, "PYTHONPATH": str(site), "XDG_CACHE_HOME": str(xdg),
-           "PYTHONDONTWRITEBYTECODE": "1"}
+    (site / "grasplib" / "__pycache__").write_text("not a folder")  # no in-tree cache
+    elsewhere, xdg, home = tmp_path / "elsewhere", tmp_path / "xdg", tmp_path / "home"
+    for d in (elsewhere, xdg, home):
+        d.mkdir()
+    (xdg / "numba").write_text("not a folder")  # no user-wide cache ($XDG_CACHE_HOME/numba)
+    (home / ".cache").write_text("not a folder")  # nor ~/.cache/numba
+    before = sorted(p.relative_to(site) for p in site.rglob("*"))
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    env.update(PYTHONPATH=str(site), XDG_CACHE_HOME=str(xdg), HOME=str(home),
+               PYTHONDONTWRITEBYTECODE="1")
     proc = subprocess.run([sys.executable, "-c", INSTALLED_CHECK, str(site)], cwd=elsewhere,
-                          env=env, capture_output=True, text=True, timeout=120)
+                          env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
+    cache_warnings = [line for line in proc.stderr.splitlines() if "CacheWarning" in line]
+    assert len(cache_warnings) == 1 and "no writable place" in cache_warnings[0], proc.stderr
+    assert "Traceback" not in proc.stderr, proc.stderr
     out = json.loads(proc.stdout.strip().splitlines()[-1])
     assert out["paths"] == [str(xdg / "grasplib" / "sweep_length.npz"),
                             str(site / "grasplib" / "data" / "sweep_length.npz")]
     assert out["shape"] == [3, 3, 19, 19] and out["width"] == [3, 3, 19, 21]
     assert out["written"] == str(xdg / "grasplib" / "sweep_length.npz")
     assert (xdg / "grasplib" / "sweep_length.npz").exists() and out["small"] == 0.41
-    after = sorted(p.relative_to(site) for p in site.rglob("*") if "__pycache__" not in p.parts)
+    assert out["range"] == pytest.approx(0.79)  # design A, r 0.5 (paper Table 3: 0.79)
+    after = sorted(p.relative_to(site) for p in site.rglob("*"))
     assert after == before, "something was written into site-packages"
+    assert sorted(p.name for p in xdg.iterdir()) == ["grasplib", "numba"]
 
 
 # -- property-style: random valid inputs never raise, random invalid ones always do -------

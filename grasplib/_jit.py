@@ -1,0 +1,108 @@
+"""numba's compiler for grasplib, with an on-disk cache that never stops grasplib from running.
+
+Every compiled function of grasplib is decorated with :func:`jit`. It compiles with the
+options the engine relies on (``error_model='numpy'``: a division by zero gives IEEE
+infinities and NaNs, as numpy does; ``nogil``) and caches the machine code on disk, as
+numba's ``cache=True`` does (beside the module in ``__pycache__``, else in numba's user
+cache, ``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``, or where ``NUMBA_CACHE_DIR`` says),
+so that later processes load it instead of compiling again. Unlike ``cache=True``:
+
+* where no cache location can be written (a package folder the user cannot write and no
+  writable home), grasplib compiles in memory for this process only, with one warning;
+  numba's own decorator raises ``RuntimeError: cannot cache function ...`` at import;
+* a cache file that cannot be read (truncated by a process killed while writing it, a full
+  disk) is discarded and rebuilt, with one warning; numba's loader raises on every later
+  run until someone deletes the file by hand.
+
+The first compile on a machine takes about 25 s (measured on a 2-core x86-64 machine with
+numba 0.68); a later process loads the cached code in about a second. The first function
+compiled in a process says so on stderr, once, so that a chapter or a widget that waits for
+it tells the reader why.
+
+With ``NUMBA_DISABLE_JIT=1`` the functions run as plain Python (for a debugger).
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from collections.abc import Callable
+
+from numba import njit
+from numba.core.caching import FunctionCache
+from numba.core.dispatcher import Dispatcher
+
+__all__ = ["JIT_OPTIONS", "CacheWarning", "jit"]
+
+#: compile options of every grasplib function (see the module docstring)
+JIT_OPTIONS = {"error_model": "numpy", "nogil": True}
+
+_warned: set[str] = set()
+
+
+class CacheWarning(RuntimeWarning):
+    """numba's on-disk cache could not be used; grasplib runs on, compiling in memory."""
+
+
+def _warn_once(kind: str, message: str) -> None:
+    if kind not in _warned:
+        _warned.add(kind)
+        warnings.warn(message, CacheWarning, stacklevel=3)
+
+
+def _note_compile() -> None:
+    if "compile" not in _warned:
+        _warned.add("compile")
+        print("grasplib: compiling the engine for this machine (about 25 s, once; later "
+              "runs load it from numba's cache)", file=sys.stderr, flush=True)
+
+
+class _SafeCache(FunctionCache):
+    """numba's function cache; a file it cannot load or save is discarded, not raised."""
+
+    def load_overload(self, sig, target_context):
+        try:
+            loaded = super().load_overload(sig, target_context)
+        except Exception as exc:  # noqa: BLE001 - any unreadable file is a cache miss
+            self._discard("load", exc)
+            loaded = None
+        if loaded is None:
+            _note_compile()
+        return loaded
+
+    def save_overload(self, sig, data):
+        try:
+            super().save_overload(sig, data)
+        except Exception:  # noqa: BLE001 - a damaged index: empty it and try once more
+            self._discard_quietly()
+            try:
+                super().save_overload(sig, data)
+            except Exception as exc:  # noqa: BLE001 - e.g. a full disk: run uncached
+                _warn_once("save", f"grasplib: numba could not write its cache in "
+                           f"{self._cache_path} ({type(exc).__name__}: {exc}); the compiled "
+                           f"code is used in this process only")
+
+    def _discard(self, what: str, exc: Exception) -> None:
+        _warn_once("load", f"grasplib: numba's cache in {self._cache_path} could not be "
+                   f"{what}ed ({type(exc).__name__}: {exc}); it is discarded and rebuilt")
+        self._discard_quietly()
+
+    def _discard_quietly(self) -> None:
+        try:
+            self.flush()  # an empty index: every entry is a miss, and is written anew
+        except OSError:
+            pass
+
+
+def jit(func: Callable) -> Callable:
+    """Compile ``func`` with :data:`JIT_OPTIONS` and the safe on-disk cache (a decorator)."""
+    disp = njit(**JIT_OPTIONS)(func)
+    if not isinstance(disp, Dispatcher):  # NUMBA_DISABLE_JIT=1: the plain function
+        return disp
+    try:
+        disp._cache = _SafeCache(disp.py_func)  # what Dispatcher.enable_caching does
+    except RuntimeError as exc:  # "no locator available": nowhere to write a cache
+        _warn_once("locate", f"grasplib: no writable place for numba's cache ({exc}); "
+                   "grasplib compiles in memory in every process, about 25 s each (set "
+                   "NUMBA_CACHE_DIR to a writable folder to keep the compiled code)")
+    return disp
