@@ -19,11 +19,11 @@ parts:
     chapters:
       - file: book/06_length_parameterisation
       - file: book/07_width_parameterisation
-      - file: book/12_forces
-      - file: book/08_optimum_configurations
-      - file: book/09_experiment
-      - file: book/10_intuitive_configurations
-      - file: book/11_open_questions
+      - file: book/08_forces
+      - file: book/09_optimum_configurations
+      - file: book/10_experiment
+      - file: book/11_intuitive_configurations
+      - file: book/12_open_questions
       - file: book/13_design
       - file: book/14_beyond_circles
   - caption: Reference

@@ -225,7 +225,7 @@ def variant_study(options: Options | None = None, *, phi_grid: Sequence[float],
                   grid_r: float = 0.9, grid_k: float = 0.1,
                   configs: Sequence[str] = ("A", "B", "A*", "B*", "C", "D", "E", "F"),
                   radii: Sequence[float] = RADII, dx: float = 0.01) -> dict:
-    """Everything chapter 11 compares for one reading of the model (one :class:`Options`).
+    """Everything chapter 12 compares for one reading of the model (one :class:`Options`).
 
     Two batches: (1) in link units, a ``(phi1, phi2)`` grid at ``k1/k2 = grid_k`` and
     ``r/l = grid_r`` (a coarse Fig. 5 panel) together with Table 4's configurations at
