@@ -6,6 +6,7 @@ Strip a notebook with ``jupyter nbconvert --clear-output --inplace book/NAME.ipy
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -69,3 +70,69 @@ def test_checker_detects_outputs(tmp_path):
     dirty["cells"][0].update(execution_count=None, outputs=[])
     path.write_text(json.dumps(dirty), encoding="utf-8")
     assert notebook_problems(path) == []
+
+
+# --------------------------------------------------------------------------- test-mode cells
+# Every chapter sets its workload in one code cell (``FAST = studies.test_mode()``, N_FRAMES,
+# DX, ...). It runs in every build but is no reading matter: the myst-nb tag ``remove-cell``
+# keeps it, and its output, out of the HTML.
+
+TEST_MODE = re.compile(r"\btest_mode\s*\(|GRASPBOOK_TEST")
+USES_FAST = re.compile(r"\bFAST\b")
+
+
+def _code_cells(nb: dict) -> list[tuple[int, str, list[str]]]:
+    """``(index, source, tags)`` of every code cell."""
+    cells = []
+    for i, cell in enumerate(nb.get("cells", [])):
+        if cell.get("cell_type") == "code":
+            src = cell.get("source", "")
+            cells.append((i, src if isinstance(src, str) else "".join(src),
+                          list(cell.get("metadata", {}).get("tags", []))))
+    return cells
+
+
+def plumbing_cells(nb: dict) -> list[int]:
+    """Indices of the code cells that call ``test_mode()`` or mention ``GRASPBOOK_TEST``."""
+    return [i for i, src, _ in _code_cells(nb) if TEST_MODE.search(src)]
+
+
+def plumbing_problems(nb: dict) -> list[str]:
+    """Test-mode cells that the built HTML would show (empty list if there are none)."""
+    return [f"cell {i} calls test_mode() or reads GRASPBOOK_TEST without the 'remove-cell' tag"
+            for i, src, tags in _code_cells(nb)
+            if TEST_MODE.search(src) and "remove-cell" not in tags]
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.relative_to(BOOK).as_posix())
+def test_test_mode_cell_is_removed_from_the_html(path):
+    nb = json.loads(path.read_text(encoding="utf-8"))
+    found = plumbing_cells(nb)
+    if any(USES_FAST.search(src) for _, src, _ in _code_cells(nb)):
+        # the notebook switches on FAST, so the cell that sets it must be among those checked
+        assert found, f"{path.name}: uses FAST but no cell calls test_mode()"
+    assert plumbing_problems(nb) == [], f"{path.name}: {plumbing_problems(nb)}"
+
+
+def test_test_mode_cells_are_found():
+    """The check above is not vacuous: the chapters of this book have their test-mode cells."""
+    with_cell = [p.name for p in NOTEBOOKS
+                 if plumbing_cells(json.loads(p.read_text(encoding="utf-8")))]
+    assert len(with_cell) >= 12, with_cell
+
+
+def test_checker_detects_visible_test_mode_cells():
+    def cell(source, tags=None):
+        meta = {"tags": tags} if tags is not None else {}
+        return {"cell_type": "code", "execution_count": None, "metadata": meta, "outputs": [],
+                "source": source}
+
+    nb = {"cells": [cell("FAST = studies.test_mode()\nDX = 0.05 if FAST else 0.01"),
+                    cell(["import os\n", "os.environ.get('GRASPBOOK_TEST')"], ["hide-input"]),
+                    cell("x = 0.05 if FAST else 0.01", ["hide-input"]),
+                    {"cell_type": "markdown", "metadata": {}, "source": "GRASPBOOK_TEST=1"}]}
+    assert plumbing_cells(nb) == [0, 1]
+    assert len(plumbing_problems(nb)) == 2
+    nb["cells"][0]["metadata"]["tags"] = ["remove-cell"]
+    nb["cells"][1]["metadata"]["tags"].append("remove-cell")
+    assert plumbing_problems(nb) == []
