@@ -5,11 +5,16 @@ author: grasp-book contributors
 copyright: "2026"
 logo: ""
 
-# Sources that are not book pages. `_vendor` holds the generated MathJax copy.
+# Sources that are not book pages. `_vendor` holds the generated MathJax copy; `build`,
+# `dist` and `*.egg-info` are what `pip install .` / `pip wheel .` leave behind (build/lib/
+# holds a copy of grasplib with data/README.md in it).
 exclude_patterns:
   - .venv
   - _build
   - _vendor
+  - build
+  - dist
+  - "*.egg-info"
   - .pytest_cache
   - .ruff_cache
   - data
@@ -19,7 +24,8 @@ exclude_patterns:
   - README.md
   - node_modules
   - "**.ipynb_checkpoints"
-only_build_toc_files: false
+# Only the files _toc.yml names are pages, whatever else lies in the checkout.
+only_build_toc_files: true
 
 execute:
   # Always re-run: the jupyter-cache key ignores changes inside grasplib, so cached outputs
@@ -40,6 +46,7 @@ bibtex_bibfiles:
   - references.bib
 
 html:
+  favicon: _static/favicon.png  # drawn by tools/make_favicon.py
   use_repository_button: false
   use_issues_button: false
   use_edit_page_button: false

@@ -86,6 +86,9 @@ class PageReport:
     console_errors: list[str] = field(default_factory=list)  # console.error and failed loads
     # outputs, tables and displayed equations wider than the content column (see _OVERFLOW_JS)
     overflows: list[dict] = field(default_factory=list)
+    # the page's <link rel="icon"> targets: {"href": absolute URL, "status": HTTP status of the
+    # browser's request for it, or None if it was never requested or failed}
+    icons: list[dict] = field(default_factory=list)
 
 
 @dataclass
@@ -185,9 +188,12 @@ def _meta_refresh_target(path: Path) -> str | None:
     return (path.resolve().parent / match.group(1).strip()).resolve().as_uri()
 
 
-def _record_errors(page, report: PageReport, ignore: re.Pattern | None = None) -> None:
-    """Collect console errors, failed loads of local files and uncaught JavaScript errors,
-    except messages and URLs that match ``ignore``."""
+def _record_errors(page, report: PageReport, ignore: re.Pattern | None = None) -> dict:
+    """Collect console errors, failed loads of local files (including HTTP error statuses
+    from the loopback server) and uncaught JavaScript errors, except messages and URLs that
+    match ``ignore``. Returns a dict, filled as the page loads, of the status of every
+    response by URL."""
+    statuses: dict[str, int] = {}
 
     def skip(*texts: str) -> bool:
         return bool(ignore) and any(ignore.search(s) for s in texts if s)
@@ -203,9 +209,30 @@ def _record_errors(page, report: PageReport, ignore: re.Pattern | None = None) -
             if local:
                 report.failed_requests.append(f"{request.url} ({request.failure})")
 
+    def on_response(response) -> None:
+        statuses[response.url] = response.status
+        if response.status >= 400 and response.url.startswith("http://127.0.0.1") and not skip(
+            response.url
+        ):
+            report.failed_requests.append(f"{response.url} (HTTP {response.status})")
+
     page.on("console", on_console)
     page.on("requestfailed", on_failed)
+    page.on("response", on_response)
     page.on("pageerror", lambda exc: report.page_errors.append(str(exc)))
+    return statuses
+
+
+# The targets of the page's icon links. With one, Chromium fetches it (a request the page
+# sees); without, it asks the server for /favicon.ico on its own (not a page request: only the
+# console error of a 404 shows it, which served_page_report does not ignore).
+_ICON_LINKS_JS = """() => Array.from(document.querySelectorAll('link[rel~="icon"]'))
+  .map(l => l.href)"""
+
+
+def _icons(page, statuses: dict) -> list[dict]:
+    return [{"href": href, "status": statuses.get(href)}
+            for href in page.evaluate(_ICON_LINKS_JS)]
 
 
 def _wait_for_mathjax(page, report: PageReport) -> None:
@@ -238,7 +265,7 @@ def inspect_page(browser, path: Path) -> PageReport:
 
         page.on("request", record_request)
         page.on("websocket", lambda ws: report.external_requests.append(ws.url))
-        _record_errors(page, report, ignore=_FILE_FONT)
+        statuses = _record_errors(page, report, ignore=_FILE_FONT)
         page.goto(url, wait_until="load")
         redirect = _meta_refresh_target(path)
         if redirect:  # e.g. index.html -> book/intro.html; inspect where the reader lands
@@ -248,6 +275,7 @@ def inspect_page(browser, path: Path) -> PageReport:
         report.visible_text = page.evaluate(_VISIBLE_TEXT_JS)
         report.images = page.evaluate(_IMAGES_JS)
         report.overflows = page.evaluate(_OVERFLOW_JS)
+        report.icons = _icons(page, statuses)
 
         for img in page.locator('img[id^="_anim_img"]').all():
             anim_id = img.get_attribute("id").removeprefix("_anim_img")
@@ -278,12 +306,14 @@ def served_page_report(browser, url: str) -> PageReport:
     context = browser.new_context(viewport=DESKTOP)
     try:
         page = context.new_page()
-        # the browser's own request for /favicon.ico (the book has no favicon) is not the page's
-        _record_errors(page, report, ignore=re.compile(r"^https?://[^/]+/favicon\.ico$"))
+        # nothing ignored: a missing icon (the page's link, or the /favicon.ico the browser
+        # asks for when a page links none) is a 404 here, and an error
+        statuses = _record_errors(page, report)
         page.goto(url, wait_until="load")
         page.wait_for_load_state("networkidle", timeout=10_000)
         _wait_for_mathjax(page, report)
         page.wait_for_timeout(200)
+        report.icons = _icons(page, statuses)
     finally:
         context.close()
     return report

@@ -188,6 +188,44 @@ def test_page_references_no_remote_resources(book_html, page):
     )
 
 
+class _IconLinks(HTMLParser):
+    """The ``href`` of every ``<link rel="icon">`` of a page."""
+
+    def __init__(self):
+        super().__init__()
+        self.hrefs: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "link" and "icon" in (a.get("rel") or "").lower().split() and a.get("href"):
+            self.hrefs.append(a["href"])
+
+
+FAVICON = REPO / "_static" / "favicon.png"  # html: favicon in _config.yml
+
+
+def test_favicon_is_small():
+    assert FAVICON.is_file(), f"{FAVICON} missing (tools/make_favicon.py draws it)"
+    assert FAVICON.stat().st_size < 5_000, f"{FAVICON}: {FAVICON.stat().st_size} bytes"
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_page_links_the_favicon(book_html, page):
+    """Every page links the book's icon, and the link resolves to the built copy of it."""
+    path = book_html / page
+    if page in EXTRA_PAGES and not path.is_file():
+        pytest.skip(f"this build has no {page}")
+    if browser_check._meta_refresh_target(path):
+        pytest.skip(f"{page} only redirects (the page it leads to is checked)")
+    parser = _IconLinks()
+    parser.feed(path.read_text(encoding="utf-8"))
+    assert parser.hrefs, f"{page} has no <link rel=\"icon\">"
+    for href in parser.hrefs:
+        target = (path.parent / href.split("?")[0]).resolve()
+        assert target.is_file(), f"{page}: icon {href} is not in the build"
+        assert target.read_bytes() == FAVICON.read_bytes(), f"{page}: {href} is not our icon"
+
+
 # ------------------------------------------------------------------------- browser checks
 
 
@@ -236,6 +274,42 @@ def test_page_is_clean_over_http(book_html, browser, served_book, page):
     r = browser_check.served_page_report(browser, served_book + page)
     problems = r.console_errors + r.failed_requests + r.page_errors
     assert problems == [], f"{page} over http: {problems}"
+    # the icon the page links is what the browser fetched (so it asked for no /favicon.ico)
+    assert r.icons, f"{page} over http links no icon"
+    assert all(i["status"] == 200 for i in r.icons), f"{page} over http: icons {r.icons}"
+
+
+def test_checker_reports_a_missing_favicon(browser, tmp_path):
+    """served_page_report flags a page whose icon link is broken, and a page without an icon
+    link, for which Chromium asks the server for /favicon.ico (a 404)."""
+    (tmp_path / "icon.png").write_bytes(FAVICON.read_bytes())
+    for name, head in (("good", '<link rel="icon" href="icon.png">'),
+                       ("broken", '<link rel="icon" href="missing.png">'), ("none", "")):
+        (tmp_path / f"{name}.html").write_text(
+            f"<!doctype html><html><head>{head}<title>t</title></head><body>x</body></html>",
+            encoding="utf-8")
+
+    class Quiet(SimpleHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    handler = functools.partial(Quiet, directory=str(tmp_path))
+    server = ThreadingHTTPServer(("127.0.0.1", 0), handler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    base = f"http://127.0.0.1:{server.server_address[1]}/"
+    try:
+        good = browser_check.served_page_report(browser, base + "good.html")
+        broken = browser_check.served_page_report(browser, base + "broken.html")
+        none = browser_check.served_page_report(browser, base + "none.html")
+    finally:
+        server.shutdown()
+        server.server_close()
+    assert good.console_errors + good.failed_requests + good.page_errors == []
+    assert good.icons == [{"href": base + "icon.png", "status": 200}]
+    assert broken.icons == [{"href": base + "missing.png", "status": 404}]
+    assert any("missing.png" in f for f in broken.failed_requests), broken.failed_requests
+    assert none.icons == []
+    assert any("favicon.ico" in e for e in none.console_errors), none.console_errors
 
 
 @pytest.mark.parametrize(
