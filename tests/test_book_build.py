@@ -11,8 +11,8 @@ already set in the environment, which is passed through unchanged.
 The browser checks need Debian's ``/usr/bin/chromium`` (the ``browser`` fixture of
 ``conftest.py``); without it they are skipped, or fail when ``CI=true``. Every page is opened
 at 1280x900 (external requests, JavaScript and console errors, MathJax, images, animations,
-outputs wider than the column) and at 390x844 (the page fits without sideways scrolling, the
-menu opens on the chapter list).
+outputs wider than the column), over http (no error at all; the linked favicon loads) and at
+390x844 (the page fits without sideways scrolling, the menu opens on the chapter list).
 """
 
 from __future__ import annotations
