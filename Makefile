@@ -4,11 +4,23 @@ PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
+# Workers for executing chapters and for the tests (this project's machines have 2 cores).
+JOBS ?= 2
 
 # JupyterLab refuses to run as root without --allow-root (root is usual in containers and CI).
 LAB_ARGS ?= $(if $(filter 0,$(shell id -u)),--allow-root)
 
-.PHONY: book test lab lint bench clean
+# Every chapter is executed once, by nbmake (each notebook one test item, on $(JOBS) cores),
+# into a scratch copy of the book in _stage/ (tools/stage_book.py: only what _toc.yml names;
+# not under _build/, which nbmake never collects); the HTML
+# is then built from the executed copies with Jupyter Book's execution off, `-W` strict.
+# book/ stays output-free.
+NBMAKE := $(BIN)/python -m pytest --nbmake --overwrite -n $(JOBS) --nbmake-timeout=1200 \
+	-p no:cacheprovider -o addopts= -q
+# numba compiles the engine once, before the workers start (they then load it from the cache)
+WARM := $(BIN)/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(25, 45), 0.5)"
+
+.PHONY: book test test-package lab lint bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -19,14 +31,40 @@ $(STAMP): pyproject.toml
 book: $(STAMP)
 	rm -rf _build
 	$(BIN)/python tools/vendor_mathjax.py
-	$(BIN)/jupyter-book build . -W --keep-going
+	$(WARM)
+	$(BIN)/python tools/stage_book.py _stage/book
+	$(NBMAKE) _stage/book
+	$(BIN)/jupyter-book build _stage/book --path-output . -W --keep-going
 
-# Every chapter runs once, in tests/test_book_build.py's build (a raising cell fails it); a
-# separate `pytest --nbmake book` pass ran each of them a second time (4 min). For one
-# chapter on its own: GRASPBOOK_TEST=1 .venv/bin/python -m pytest --nbmake book/<chapter>.
+# The chapters in test mode (GRASPBOOK_TEST=1: smaller workloads), then the HTML built from
+# them, then tests/ on $(JOBS) workers, with the page checks on that build (GRASPBOOK_HTML).
+TEST_BOOK := _stage/test
 test: $(STAMP)
 	$(BIN)/ruff check .
-	GRASPBOOK_TEST=1 $(BIN)/python -m pytest tests
+	$(BIN)/python tools/vendor_mathjax.py
+	$(WARM)
+	$(BIN)/python tools/stage_book.py $(TEST_BOOK)/src
+	GRASPBOOK_TEST=1 $(NBMAKE) $(TEST_BOOK)/src
+	$(BIN)/jupyter-book build $(TEST_BOOK)/src --path-output $(TEST_BOOK) -W --keep-going \
+		> $(TEST_BOOK)/build.log 2>&1 || (tail -40 $(TEST_BOOK)/build.log; exit 1)
+	GRASPBOOK_TEST=1 GRASPBOOK_HTML=$(TEST_BOOK)/_build/html \
+		$(BIN)/python -m pytest tests -n $(JOBS) --dist loadgroup
+
+# The package's tests alone (no book, no browser), in a venv of another Python:
+# `make test-package PY=python3.13` (.ci/run does this with the newest Python it finds).
+PY ?= python3.13
+PKG_VENV = .venv-py$(shell $(PY) -c "import sys; print(*sys.version_info[:2], sep=str())")
+PACKAGE_TESTS := tests/test_api.py tests/test_closure.py tests/test_codes.py \
+	tests/test_contact.py tests/test_geometry.py tests/test_kernel.py \
+	tests/test_numba_cache.py tests/test_shapes.py tests/test_simulate.py tests/test_sweep.py \
+	tests/test_hardening.py
+test-package:
+	test -x $(PKG_VENV)/bin/python || $(PY) -m venv $(PKG_VENV)
+	$(PKG_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(PKG_VENV)/bin/python -m pip install --quiet -e . "pytest>=8,<10" pytest-xdist \
+		"setuptools>=77"
+	$(PKG_VENV)/bin/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(25, 45), 0.5)"
+	$(PKG_VENV)/bin/python -m pytest $(PACKAGE_TESTS) -n $(JOBS) -q
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab --ServerApp.root_dir=book $(LAB_ARGS)
@@ -38,4 +76,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_sweep.py
 
 clean:
-	rm -rf _build .pytest_cache
+	rm -rf _build _stage .pytest_cache

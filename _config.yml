@@ -11,6 +11,7 @@ logo: ""
 exclude_patterns:
   - .venv
   - _build
+  - _stage
   - _vendor
   - build
   - dist

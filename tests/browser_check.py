@@ -338,24 +338,21 @@ def _phone_page(browser, path: Path):
         context.close()
 
 
-def phone_menu(browser, path: Path) -> MenuReport:
-    """Open ``path`` at phone width, click the visible menu button, count visible chapters."""
-    report = MenuReport(url=path.resolve().as_uri())
-    with _phone_page(browser, path) as page:
-        report.links = page.locator("nav.bd-links a.reference").count()
-        report.visible_before = page.evaluate(_VISIBLE_LINKS_JS)
-        for button in page.locator(".primary-toggle").all():
-            if button.is_visible():
-                report.button = button.get_attribute("class")
-                button.click()
-                try:
-                    page.wait_for_function(f"() => ({_VISIBLE_LINKS_JS})() > 0", timeout=5_000)
-                except Exception:  # noqa: BLE001 - a menu that stays shut is asserted later
-                    pass
-                page.wait_for_timeout(300)  # let the slide-in transition finish
-                report.visible_after = page.evaluate(_VISIBLE_LINKS_JS)
-                break
-    return report
+def _menu(page, report: MenuReport) -> None:
+    """Click the visible menu button of ``page`` and count the chapters it shows."""
+    report.links = page.locator("nav.bd-links a.reference").count()
+    report.visible_before = page.evaluate(_VISIBLE_LINKS_JS)
+    for button in page.locator(".primary-toggle").all():
+        if button.is_visible():
+            report.button = button.get_attribute("class")
+            button.click()
+            try:
+                page.wait_for_function(f"() => ({_VISIBLE_LINKS_JS})() > 0", timeout=5_000)
+            except Exception:  # noqa: BLE001 - a menu that stays shut is asserted later
+                pass
+            page.wait_for_timeout(300)  # let the slide-in transition finish
+            report.visible_after = page.evaluate(_VISIBLE_LINKS_JS)
+            break
 
 
 @dataclass
@@ -367,14 +364,17 @@ class PhoneReport:
     overflows: list[dict] = field(default_factory=list)  # as PageReport.overflows
 
 
-def phone_fit(browser, path: Path) -> PhoneReport:
-    """Open ``path`` at 390x844, wait for MathJax, and measure what does not fit."""
-    report = PhoneReport(url=path.resolve().as_uri())
+def phone_check(browser, path: Path) -> tuple[PhoneReport, MenuReport]:
+    """Open ``path`` at 390x844, wait for MathJax, measure what does not fit; then click the
+    menu button and count the chapters it shows (one page load for both)."""
+    url = path.resolve().as_uri()
+    fit, menu = PhoneReport(url=url), MenuReport(url=url)
     with _phone_page(browser, path) as page:
-        _wait_for_mathjax(page, PageReport(url=report.url))
-        report.document_width = page.evaluate("() => document.documentElement.scrollWidth")
-        report.overflows = page.evaluate(_OVERFLOW_JS)
-    return report
+        _wait_for_mathjax(page, PageReport(url=url))
+        fit.document_width = page.evaluate("() => document.documentElement.scrollWidth")
+        fit.overflows = page.evaluate(_OVERFLOW_JS)
+        _menu(page, menu)
+    return fit, menu
 
 
 def screenshot(path: Path, out: Path, full_page: bool = False, phone: bool = False) -> None:

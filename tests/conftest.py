@@ -22,3 +22,15 @@ def browser():
         b = browser_check.launch(p)
         yield b
         b.close()
+
+
+#: fixtures built once per test run: under pytest-xdist every test that uses one goes to the
+#: same worker (``--dist loadgroup``), so Chromium, the built book's server and JupyterLab
+#: start once, not once per worker
+_SHARED = {"browser", "book_html", "reports", "phone_reports", "served_book", "lab"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if _SHARED & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.xdist_group("browser"))

@@ -4,7 +4,9 @@ Used by ``tests/test_lab_widgets.py``. The server
 
 * listens on a free port of 127.0.0.1 only, with no token (nothing else can reach it);
 * serves a *copy* of ``book/`` (the chapters are stored without outputs; running them must
-  not write outputs back), with autosave off as well;
+  not write outputs back), with autosave off as well, and beside each chapter its explorer
+  cells alone (:func:`explorer_notebook`, ``<chapter>.explorers.ipynb``): a test runs those
+  few cells, not the whole chapter, which nbmake has already run;
 * keeps its settings, workspaces and runtime files in a temporary directory, so the
   user's own JupyterLab set-up is neither used nor changed;
 * passes ``GRASPBOOK_TEST=1`` to its kernels (small workloads);
@@ -14,6 +16,7 @@ Used by ``tests/test_lab_widgets.py``. The server
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import json
 import os
@@ -63,6 +66,42 @@ _RUN_STATE_JS = """() => {
 }"""
 
 
+def _names(source: str, ctx) -> set[str]:
+    """Names that ``source`` loads (``ast.Load``) or binds (``ast.Store`` and imports)."""
+    tree = ast.parse(source)
+    found = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ctx)}
+    if ctx is ast.Store:
+        for n in ast.walk(tree):
+            if isinstance(n, ast.Import | ast.ImportFrom):
+                found |= {(a.asname or a.name).split(".")[0] for a in n.names}
+            elif isinstance(n, ast.FunctionDef | ast.ClassDef):
+                found.add(n.name)
+    return found
+
+
+def explorer_notebook(chapter: dict, marker: str = "widgets.") -> dict:
+    """``chapter`` cut down to its live explorers: the code cells that call ``widgets.``
+    and, before them, the cells that bind a name those need (found by reading the code), in
+    the chapter's order. Raises ``ValueError`` if the chapter has no explorer cell."""
+    cells = [c for c in chapter["cells"] if c["cell_type"] == "code"]
+    sources = ["".join(c["source"]) for c in cells]
+    keep = {i for i, src in enumerate(sources) if marker in src}
+    if not keep:
+        raise ValueError(f"no code cell calls {marker}")
+    needed = set().union(*(_names(sources[i], ast.Load) for i in keep))
+    for i in range(max(keep), -1, -1):
+        if i in keep or _names(sources[i], ast.Store) & needed:
+            keep.add(i)
+            needed |= _names(sources[i], ast.Load)
+    return {**chapter, "cells": [dict(c, outputs=[], execution_count=None)
+                                 for i, c in enumerate(cells) if i in keep]}
+
+
+def explorer_name(chapter: str) -> str:
+    """File name of the explorer notebook served beside ``chapter`` (``NN_x.ipynb``)."""
+    return chapter.replace(".ipynb", ".explorers.ipynb")
+
+
 def free_port() -> int:
     """A TCP port on 127.0.0.1 that is free right now."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
@@ -101,6 +140,11 @@ def jupyter_lab(workdir: Path) -> Iterator[str]:
     """
     root = workdir / "book"
     shutil.copytree(REPO / "book", root, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
+    for path in sorted(root.glob("*.ipynb")):
+        chapter = json.loads(path.read_text(encoding="utf-8"))
+        with contextlib.suppress(ValueError):  # a chapter without live explorers
+            (root / explorer_name(path.name)).write_text(
+                json.dumps(explorer_notebook(chapter), indent=1), encoding="utf-8")
     home = workdir / "jupyter"
     _write_settings(home / "settings")
     port = free_port()

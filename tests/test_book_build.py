@@ -109,6 +109,22 @@ def reports(book_html, browser):
 
 
 @pytest.fixture(scope="session")
+def phone_reports(book_html, browser):
+    """Per-page phone reports (fit, then the menu), one page load each, shared below."""
+    cache: dict[str, tuple[browser_check.PhoneReport, browser_check.MenuReport]] = {}
+
+    def get(page: str):
+        if page not in cache:
+            path = book_html / page
+            if page in EXTRA_PAGES and not path.is_file():
+                pytest.skip(f"this build has no {page}")
+            cache[page] = browser_check.phone_check(browser, path)
+        return cache[page]
+
+    return get
+
+
+@pytest.fixture(scope="session")
 def served_book(book_html):
     """Base URL of the built book served over http on a free port of 127.0.0.1."""
 
@@ -162,6 +178,28 @@ def test_book_builds(book_html):
     assert (book_html / "_static" / "mathjax" / "tex-mml-chtml.js").is_file(), (
         "vendored MathJax was not copied into the build (html_extra_path: _vendor)"
     )
+
+
+def _chapter_notebooks() -> list[Path]:
+    """The notebooks of the book, as ``_toc.yml`` names them."""
+    stems = [Path(p).with_suffix("") for p in toc_pages()]
+    return [REPO / f"{s}.ipynb" for s in stems if (REPO / f"{s}.ipynb").is_file()]
+
+
+def test_pages_carry_the_outputs_of_one_execution(book_html):
+    """Every chapter's page shows its cells' outputs. Where the book was built from chapters
+    nbmake had executed (make test: GRASPBOOK_HTML, with the build's log beside it), the
+    build executed none of them again."""
+    for nb in _chapter_notebooks():
+        page = book_html / nb.relative_to(REPO).with_suffix(".html")
+        html = page.read_text(encoding="utf-8")
+        assert "cell_output" in html, f"{page.name} shows no cell output"
+    log = book_html.parents[1] / "build.log"
+    if os.environ.get("GRASPBOOK_HTML") and log.is_file():
+        text = log.read_text(encoding="utf-8", errors="replace")
+        assert "build succeeded" in text
+        executed = [line for line in text.splitlines() if "Executing" in line]
+        assert executed == [], f"the HTML build executed notebooks again: {executed[:3]}"
 
 
 def test_every_built_page_is_checked(book_html):
@@ -335,14 +373,11 @@ def test_page_content_fits_column(reports, page):
 
 
 @pytest.mark.parametrize("page", PAGES)
-def test_page_fits_a_phone(book_html, browser, page):
+def test_page_fits_a_phone(phone_reports, page):
     """At 390 px the page does not scroll sideways, and no output, table or displayed
     equation is wider than the column (long output lines wrap, equations are split into
     lines, tables shrink; see _static/graspbook.css)."""
-    path = book_html / page
-    if page in EXTRA_PAGES and not path.is_file():
-        pytest.skip(f"this build has no {page}")
-    r = browser_check.phone_fit(browser, path)
+    r, _ = phone_reports(page)
     lines = [
         f"  {o['element']} in #{o['section']}: {o['content_width']} px of content in "
         f"{o['width']} px, {max(o['past_column'], 0)} px past the column; {o['text']!r}"
@@ -355,12 +390,9 @@ def test_page_fits_a_phone(book_html, browser, page):
 
 
 @pytest.mark.parametrize("page", PAGES)
-def test_phone_menu_shows_chapters(book_html, browser, page):
+def test_phone_menu_shows_chapters(phone_reports, page):
     """At 390 px the chapter list is hidden until the menu button is pressed, then shown."""
-    path = book_html / page
-    if page in EXTRA_PAGES and not path.is_file():
-        pytest.skip(f"this build has no {page}")
-    m = browser_check.phone_menu(browser, path)
+    _, m = phone_reports(page)
     assert m.links >= len(toc_pages()) - 1, f"{page}: {m.links} chapter links in the sidebar"
     assert m.button, f"{page}: no visible menu button at 390 px"
     assert m.visible_before == 0, f"{page}: {m.visible_before} chapter links shown before"

@@ -1,9 +1,11 @@
 """The live explorers work in JupyterLab: moving a slider redraws the picture.
 
-Starts JupyterLab headless on 127.0.0.1 (see ``lab_server.py``), opens the kinematics
-chapter and the first chapter with a grasp explorer in Debian's Chromium, runs all cells
-(with ``GRASPBOOK_TEST=1``, small workloads), drags a slider of each explorer and checks
-that the explorer's picture (an ``ipywidgets.Image``, ``.jupyter-widgets img``) changes.
+Starts JupyterLab headless on 127.0.0.1 (see ``lab_server.py``), opens in Debian's Chromium
+the explorer cells of the kinematics chapter, of the first chapter with a grasp explorer and
+of the design chapter (each chapter's explorer cells and the cells they need, not the whole
+chapter: nbmake runs the chapters), runs them (with ``GRASPBOOK_TEST=1``), drags a slider of
+each explorer and checks that the explorer's picture (an ``ipywidgets.Image``,
+``.jupyter-widgets img``) changes.
 
 Needs ``/usr/bin/chromium``: skipped without it, failed when ``CI=true``.
 """
@@ -43,7 +45,8 @@ def _notebook_page(browser, lab, notebook: str):
         foreign = lab_server.record_foreign_requests(page, lab)
         errors: list[str] = []
         page.on("pageerror", lambda exc: errors.append(str(exc)))
-        lab_server.open_and_run_all(page, lab, notebook, RUN_TIMEOUT_S)
+        lab_server.open_and_run_all(page, lab, lab_server.explorer_name(notebook),
+                                    RUN_TIMEOUT_S)
         yield page
         assert errors == [], f"{notebook}: JavaScript errors in JupyterLab: {errors}"
         assert foreign == [], f"{notebook}: JupyterLab tried to reach {foreign}"
@@ -119,6 +122,8 @@ def test_design_explorer_reoptimises_on_demand(browser, lab):
         lab_server.drag_slider(page, explorer, "μ", -40)
         assert lab_server.slider_value(page, explorer, "μ") != value, "μ did not move"
         button.click()
+        # the picture is a blob: URL (not a long data: URL): wait until a new one has loaded
         after = _wait_for_redraw(page, picture, before, 120_000,
-                                 "img.src !== src && img.src.length > 1000")
+                                 "img.src && img.src !== src && img.complete && "
+                                 "img.naturalWidth > 0")
         assert after != before, "Optimise did not redraw the picture"
