@@ -24,13 +24,18 @@ def browser():
         b.close()
 
 
-#: fixtures built once per test run: under pytest-xdist every test that uses one goes to the
-#: same worker (``--dist loadgroup``), so Chromium, the built book's server and JupyterLab
-#: start once, not once per worker
-_SHARED = {"browser", "book_html", "reports", "phone_reports", "served_book", "lab"}
+#: Under pytest-xdist (``--dist loadgroup``) the browser checks of one page go to one worker,
+#: so each page is loaded once per kind of check (the per-page report caches), and the
+#: pages are shared out over the workers (each launches its own Chromium, about a second);
+#: every JupyterLab check goes to one worker, so the server starts once.
+_PAGE_FIXTURES = {"reports", "phone_reports", "served_book"}
 
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
-        if _SHARED & set(getattr(item, "fixturenames", ())):
-            item.add_marker(pytest.mark.xdist_group("browser"))
+        names = set(getattr(item, "fixturenames", ()))
+        if "lab" in names:
+            item.add_marker(pytest.mark.xdist_group("jupyterlab"))
+        elif names & _PAGE_FIXTURES:
+            page = getattr(item, "callspec", None) and item.callspec.params.get("page")
+            item.add_marker(pytest.mark.xdist_group(f"page:{page or 'all'}"))

@@ -18,6 +18,7 @@ outputs wider than the column), over http (no error at all; the linked favicon l
 from __future__ import annotations
 
 import functools
+import json
 import os
 import re
 import subprocess
@@ -414,9 +415,10 @@ def test_page_math_is_typeset(reports, page):
         assert raw not in r.visible_text, f"raw TeX {raw!r} visible on {page}"
 
 
-def test_intro_has_math(reports):
+@pytest.mark.parametrize("page", PAGES[:1])
+def test_intro_has_math(reports, page):
     """Guard against the math check passing vacuously (e.g. if dollarmath were switched off)."""
-    r = reports(PAGES[0])
+    r = reports(page)
     assert r.math_nodes > 0 and r.mjx_containers >= r.math_nodes
 
 
@@ -427,20 +429,34 @@ def test_page_images_load(reports, page):
     assert broken == [], f"{page}: images that did not load: {broken}"
 
 
-def test_animations_step(book_html, reports):
-    """Every to_jshtml animation shows a frame, and its 'Next frame' button changes it."""
+def _animated_pages() -> set[str]:
+    """Pages whose chapter draws a frame animation (a code cell calls animation_html)."""
+    pages = set()
+    for nb in _chapter_notebooks():
+        cells = json.loads(nb.read_text(encoding="utf-8"))["cells"]
+        if any("animation_html(" in "".join(c["source"]) for c in cells
+               if c["cell_type"] == "code"):
+            pages.add(nb.relative_to(REPO).with_suffix(".html").as_posix())
+    return pages
+
+
+ANIMATED_PAGES = _animated_pages()
+
+
+@pytest.mark.parametrize("page", PAGES)
+def test_animations_step(reports, page):
+    """Every to_jshtml animation shows a frame, and its 'Next frame' button changes it; the
+    chapters known to animate a grasp have at least one (so the check is not vacuous)."""
+    r = reports(page)
     problems = []
-    for page in PAGES:
-        if page in EXTRA_PAGES and not (book_html / page).is_file():
-            continue
-        r = reports(page)
-        for (anim_id, before, after), icon in zip(
-            r.animations, r.animation_icons_drawn, strict=True
-        ):
-            if not before:
-                problems.append(f"{page}: animation {anim_id} shows no frame")
-            elif after == before:
-                problems.append(f"{page}: 'Next frame' did not change animation {anim_id}")
-            if not icon:
-                problems.append(f"{page}: animation {anim_id} control icons not drawn")
+    for (anim_id, before, after), icon in zip(r.animations, r.animation_icons_drawn,
+                                              strict=True):
+        if not before:
+            problems.append(f"{page}: animation {anim_id} shows no frame")
+        elif after == before:
+            problems.append(f"{page}: 'Next frame' did not change animation {anim_id}")
+        if not icon:
+            problems.append(f"{page}: animation {anim_id} control icons not drawn")
     assert problems == []
+    if page in ANIMATED_PAGES:
+        assert r.animations, f"{page} has no animation"
