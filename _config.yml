@@ -97,6 +97,7 @@ sphinx:
     mathjax_path: mathjax/tex-mml-chtml.js
     html_extra_path:
       - _vendor
+      - _extra  # favicon.ico at the root (tools/make_favicon.py)
     # Citations read "Dollar and Howe [2005]" / "[Dollar and Howe, 2005]", and the
     # bibliography is labelled "[Dollar and Howe, 2005]" too (style from
     # tools/graspbook_bibstyle.py). Jupyter Book ignores a top-level bibtex_reference_style,

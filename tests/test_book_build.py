@@ -176,6 +176,8 @@ class _Resources(HTMLParser):
 
 def test_book_builds(book_html):
     assert (book_html / "index.html").is_file()
+    # what a browser asks for on a page that links no icon (the root index.html redirects)
+    assert (book_html / "favicon.ico").is_file(), "no favicon.ico at the root of the build"
     assert (book_html / "_static" / "mathjax" / "tex-mml-chtml.js").is_file(), (
         "vendored MathJax was not copied into the build (html_extra_path: _vendor)"
     )

@@ -17,6 +17,9 @@ from PIL import Image, ImageDraw
 SIZE = 64  # pixels of the committed icon
 SCALE = 8  # drawn at SIZE * SCALE, then reduced
 OUT = Path(__file__).resolve().parent.parent / "_static" / "favicon.png"
+#: the same picture as /favicon.ico at the root of the build (html_extra_path: _extra), for
+#: what browsers ask for on a page that links no icon (the root index.html only redirects)
+ICO = Path(__file__).resolve().parent.parent / "_extra" / "favicon.ico"
 
 OBJECT = (226, 141, 48, 255)  # the circle
 LINK = (31, 78, 140, 255)  # the fingers and the robot's face
@@ -58,5 +61,9 @@ def draw() -> Image.Image:
 
 if __name__ == "__main__":
     OUT.parent.mkdir(exist_ok=True)
-    draw().save(OUT, optimize=True)
-    print(f"{OUT} ({OUT.stat().st_size} bytes)")
+    ICO.parent.mkdir(exist_ok=True)
+    picture = draw()
+    picture.save(OUT, optimize=True)
+    picture.save(ICO, sizes=[(32, 32), (64, 64)])
+    for path in (OUT, ICO):
+        print(f"{path} ({path.stat().st_size} bytes)")

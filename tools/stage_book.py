@@ -20,8 +20,9 @@ import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 #: besides the pages of the toc: configuration, bibliography, static files, Sphinx extensions
-#: and the vendored MathJax (tools/vendor_mathjax.py)
-SUPPORT = ("_config.yml", "_toc.yml", "references.bib", "_static", "tools", "_vendor")
+#: the root favicon.ico and the vendored MathJax (tools/vendor_mathjax.py)
+SUPPORT = ("_config.yml", "_toc.yml", "references.bib", "_static", "_extra", "tools",
+           "_vendor")
 SUFFIXES = (".ipynb", ".md")
 
 
