@@ -8,28 +8,21 @@ names; ``_config.yml`` also builds only toc files, for a build of the checkout i
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import shutil
 from pathlib import Path
 
 import pytest
+import stage_book
 import yaml
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _load_stage_book():
-    spec = importlib.util.spec_from_file_location("stage_book", ROOT / "tools" / "stage_book.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture
 def checkout(tmp_path, monkeypatch):
     """A minimal checkout (config, toc, two pages) with a stray build/ and a draft notebook."""
-    sb = _load_stage_book()
+    sb = stage_book
     root = tmp_path / "repo"
     (root / "book").mkdir(parents=True)
     shutil.copy2(ROOT / "_config.yml", root / "_config.yml")
@@ -66,7 +59,7 @@ def test_checkout_config_builds_only_toc_files():
 
 
 def test_stage_refuses_to_empty_the_checkout():
-    sb = _load_stage_book()
+    sb = stage_book
     with pytest.raises(SystemExit, match="refusing"):
         sb.main([str(ROOT)])
     with pytest.raises(SystemExit, match="refusing"):
