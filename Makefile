@@ -15,7 +15,7 @@ LAB_ARGS ?= $(if $(filter 0,$(shell id -u)),--allow-root)
 # not under _build/, which nbmake never collects); the HTML
 # is then built from the executed copies with Jupyter Book's execution off, `-W` strict.
 # book/ stays output-free.
-NBMAKE := $(BIN)/python -m pytest --nbmake --overwrite -n $(JOBS) --nbmake-timeout=1200 \
+NBMAKE := $(BIN)/python -m pytest --nbmake --overwrite -n $(JOBS) --dist worksteal --nbmake-timeout=1200 \
 	-p no:cacheprovider -o addopts= -q
 # numba compiles the engine once, before the workers start (they then load it from the cache)
 WARM := $(BIN)/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(25, 45), 0.5)"
