@@ -169,8 +169,7 @@ def test_book_builds(book_html):
 
 def _chapter_notebooks() -> list[Path]:
     """The notebooks of the book, as ``_toc.yml`` names them."""
-    stems = [Path(p).with_suffix("") for p in toc_pages()]
-    return [REPO / f"{s}.ipynb" for s in stems if (REPO / f"{s}.ipynb").is_file()]
+    return [REPO / f"{s}.ipynb" for s in toc_files() if (REPO / f"{s}.ipynb").is_file()]
 
 
 def test_pages_carry_the_outputs_of_one_execution(book_html):
