@@ -16,7 +16,6 @@ from .simulate import (
     Grasp,
     History,
     Options,
-    set_compiled,
     simulate,
     simulate_batch,
 )
@@ -29,7 +28,6 @@ __all__ = [
     "Options",
     "simulate",
     "simulate_batch",
-    "set_compiled",
     "grasp_range",
     "Grasp",
     "GraspRange",

@@ -32,7 +32,7 @@ from numba import njit
 from numba.core.caching import FunctionCache
 from numba.core.dispatcher import Dispatcher
 
-__all__ = ["JIT_OPTIONS", "CacheWarning", "jit"]
+__all__ = ["JIT_OPTIONS", "CacheWarning", "jit", "jit_parallel"]
 
 #: compile options of every grasplib function (see the module docstring)
 JIT_OPTIONS = {"error_model": "numpy", "nogil": True}
@@ -94,9 +94,8 @@ class _SafeCache(FunctionCache):
             pass
 
 
-def jit(func: Callable) -> Callable:
-    """Compile ``func`` with :data:`JIT_OPTIONS` and the safe on-disk cache (a decorator)."""
-    disp = njit(**JIT_OPTIONS)(func)
+def _compile(func: Callable, **extra) -> Callable:
+    disp = njit(**JIT_OPTIONS, **extra)(func)
     if not isinstance(disp, Dispatcher):  # NUMBA_DISABLE_JIT=1: the plain function
         return disp
     try:
@@ -106,3 +105,14 @@ def jit(func: Callable) -> Callable:
                    "grasplib compiles in memory in every process, about 25 s each (set "
                    "NUMBA_CACHE_DIR to a writable folder to keep the compiled code)")
     return disp
+
+
+def jit(func: Callable) -> Callable:
+    """Compile ``func`` with :data:`JIT_OPTIONS` and the safe on-disk cache (a decorator)."""
+    return _compile(func)
+
+
+def jit_parallel(func: Callable) -> Callable:
+    """:func:`jit` with numba's ``parallel=True`` (loops over ``numba.prange`` run on
+    numba's threads; see :func:`grasplib.engine.threads`)."""
+    return _compile(func, parallel=True)

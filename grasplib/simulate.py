@@ -1,49 +1,17 @@
 """Quasi-static travel of the robot into the object: one grasp, or many grasps as arrays.
 
-How the engine works
---------------------
-:func:`simulate_batch` advances every grasp of a batch together (class ``_Engine``). Each
-grasp is in one contact case (:class:`grasplib.codes.Case`) and one mode: *stepping* (advance
-``y`` by ``h``), *bracketing* an event, or *firing* it. One loop iteration makes, per contact
-case, one vectorised call of :func:`grasplib.contact.evaluate` for all grasps in that case,
-whatever their mode; ``_iterate`` then moves each grasp on:
+Every grasp runs through one compiled engine, :mod:`grasplib.engine` (the shapes'
+primitives, the finger against the object, the contact cases and the travel loop with its
+events, each written once as numba-compiled scalar code; see :mod:`grasplib.engine.travel`
+for how a grasp is stepped). This module is its Python face: the modelling choices
+(:class:`Options`), the checks of the inputs, the conversion to engine units (lengths in the
+link length, stiffnesses in ``k2``: every reported quantity is normalised by them, so their
+magnitudes cannot change a result) and the results (:class:`BatchResult`, :class:`Grasp`,
+:class:`History`).
 
-* a solve counts as the continuation of the previous equilibrium only if no link angle and
-  not the contact point on the object moved by more than ``Options.max_turn_deg`` and, for
-  a step, its joint angles did not bend away from the secant prediction of the last step by
-  more than half their change (near a fold such a step would cross onto the unstable half
-  of the branch); a step without such a solve is shortened fourfold and retried; steps grow
-  (doubling, up to ``Options.max_step``) only where state and force change little;
-* every solve reports the event it triggers and its clearance from the nearest event
-  (``Eval.margin``); a step that triggers one opens a bracket, narrowed by regula falsi
-  (Illinois) on the clearance, or by bisection where the far end has no equilibrium (a step
-  already shortened to ``4 event_tol`` without one), down to ``Options.event_tol``;
-* ``fire`` takes the state at the event and dispatches it through ``_HANDLERS`` (events that
-  end the grasp outright are in ``_ENDS``); a branch without equilibrium however short the
-  step is a fold: ``branch_end`` snaps the finger (link 2 turning about its tangency, a
-  sliding tip slipping along the object) to the next state, recorded as a ``fold`` event.
-
-For a circle (and no recorded history) the trials of the cases tip stick, tip slide, link 2
-and joint 2 run compiled, grasp after grasp (:func:`grasplib.kernel.advance`, a transcription of
-``_iterate`` and of those cases that gives the same numbers to round-off: to the last bit where
-numpy's vectorised sine, cosine and arc tangent round as the scalar libm does, in the last bits
-on CPUs where they do not, such as AVX-512 ones; :func:`set_compiled` switches the kernel off,
-as a check): each grasp is stepped
-until it has an event to fire or a branch end, which ``_iterate_compiled`` then hands to
-``fire`` and ``branch_end`` as above. Small batches no longer pay numpy's fixed cost per call
-and per trial. The per-grasp state lives in tables (``S``, ``N``, ``A``, ``W``) whose rows are
-the engine's named arrays, so both share it.
-
-A new contact case is a function in :mod:`grasplib.contact` (its equations, events and
-clearances) and an entry in :class:`grasplib.codes.Case`; the engine steps it with numpy (only
-the cases in :data:`grasplib.kernel.COMPILED_CASES` are compiled; compiling a new one is an
-optional second step, checked by ``tests/test_kernel.py``). A change to the equations of a
-compiled case goes into its transcription in :mod:`grasplib.kernel` too (that test fails until
-it does). A new event is a code in :class:`grasplib.codes.Event`, its test and clearance in
-the case that raises it, and a handler in ``_HANDLERS``.
-
-The peak force between steps is located by parabolic interpolation, so it does not depend on
-where the steps fall.
+A batch of grasps without histories runs in parallel over numba's threads (``prange``); see
+:func:`grasplib.engine.threads` for when it runs on one thread instead (inside a process
+pool's worker, or while another thread of this process runs a parallel batch).
 """
 
 from __future__ import annotations
@@ -54,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import contact as C
-from . import kernel as K
+from . import engine as E
 from ._checks import (
     K1_RANGE,
     K_RATIO_RANGE,
@@ -87,7 +55,6 @@ from .geometry import (
 from .shapes import Circle, Shape
 
 __all__ = [
-    "set_compiled",
     "Options",
     "OUTCOMES",
     "SUCCESS_OUTCOMES",
@@ -291,954 +258,87 @@ class Grasp:
         return None if kt is None else self.max_force * kt / self.finger.length
 
 
-# -- the engine -----------------------------------------------------------------------------
+# -- the engine's tables --------------------------------------------------------------------
 
-_AUX = ("u", "sigma", "psx", "psy", "ys", "alpha_s")
-_MODE_STEP, _MODE_BRACKET, _MODE_FIRE = 0, 1, 2
-
-
-#: Events that end the grasp outright, with the outcome they give.
-_ENDS = {C.E_LIMIT: O_LIMIT, C.E_SLID_OFF: O_SLID_OFF, C.E_WRAP_OK: O_LINK1_WRAP}
-#: Every other event and the :class:`_Engine` method that handles it. A new event: a code in
-#: :class:`grasplib.codes.Event`, its test in the contact case that raises it, a line here.
-_HANDLERS = {
-    C.E_TWO_POINT: "_on_two_point",
-    C.E_SLIP: "_on_slip",
-    C.E_PULL: "_on_pull",
-    C.E_TO_L2: "_on_to_link2",
-    C.E_TO_J2: "_on_to_joint2",
-    C.E_TO_TK: "_on_to_tip_slide",
-    C.E_TO_L1: "_on_to_link1",
-    C.E_LOCK: "_on_lock",
-    C.E_SEPARATE: "_on_separate",
-}
+#: Choices of :class:`Options` as the engine's codes: the index in :data:`_CHOICES`.
+_CODED = ("enclosure", "link1", "breakaway", "link1_force", "lock")
+#: History rows start with room for this many states (a grasp that records more runs again
+#: with room for all of them).
+_HISTORY_ROWS = 256
 
 
-def set_compiled(on: bool) -> None:
-    """Step circles with the compiled kernel (``True``, the default) or with the numpy engine
-    alone (``False``: the same results to round-off, slower; a check of the kernel), for
-    the rest of this process."""
-    if not isinstance(on, bool):
-        raise TypeError(f"on must be True or False, got {on!r}")
-    _Engine.compiled = on
-
-
-class _Engine:
-    """Vectorised quasi-static travel of a batch of grasps (internal)."""
-
-    h0 = 1e-3
+def _config(opts: Options) -> np.ndarray:
+    """The options row of the engine (:data:`grasplib.engine.cases.CFG_FIELDS`)."""
     max_iter = 200_000
-    max_events = 60
-    max_stalls = 40
-    # a long batch is fed through a working set of at most `width` grasps, topped up when
-    # fewer than `refill * width` are running: memory stays bounded and numpy calls large
-    width = 65_536
-    refill = 0.5
-    #: step the circle's cases with the compiled kernel (False: all in numpy, as a check)
-    compiled = True
+    values = {
+        "max_steps": max_iter // 4, "max_turn": np.radians(opts.max_turn_deg),
+        "max_travel": opts.max_travel, "static_friction": opts.static_friction,
+        "eq5_derived": opts.eq5 == "derived", "limit_face": opts.limit == "face",
+        "max_stalls": 40, "event_tol": opts.event_tol, "max_step": opts.max_step,
+        "h0": 1e-3, "max_events": 60, "max_iter": max_iter,
+        **{k: _CHOICES[k].index(getattr(opts, k)) for k in _CODED},
+    }
+    return np.array([float(values[k]) for k in E.CFG_FIELDS])
 
-    def __init__(self, p: C.Params, opts: Options, record: bool):
-        self.p, self.opts, self.record = p, opts, record
-        self.max_turn = np.radians(opts.max_turn_deg)
-        # the settings of grasplib.kernel.advance (see its cfg)
-        self.kernel_cfg = np.array([self.max_iter // 4, self.max_turn, opts.max_travel,
-                                    opts.static_friction, opts.eq5 == "derived",
-                                    opts.limit == "face", self.max_stalls], dtype=float)
-        n = p.xc.size
-        self.n = n
-        self.rows: list = []
-        # the per-grasp state lives in four tables (rows: the named arrays below are views
-        # of them), so that the compiled kernel (grasplib.kernel) steps the same memory
-        self.S = np.zeros((14, n))
-        self.N = np.zeros((7, n), dtype=np.int64)
-        self.A = np.zeros((len(_AUX), n))
-        self.W = np.full((4, n), np.nan)
-        self._init_travel(n)
-        self._init_brackets(n)
-        self._init_forces(n)
-        self._init_corners(n)
 
-    def _init_travel(self, n):
-        """Per grasp: case, mode, travel, step, state, counters and the outcome."""
-        S, N = self.S, self.N
-        self.case, self.mode, self.outcome, self.steps, self.stalls = N[0], N[1], N[2], N[3], N[4]
-        self.y, self.h = S[0], S[1]
-        self.h[:] = self.h0
-        self.aux = dict(zip(_AUX, self.A, strict=True))
-        self.q1, self.q2, self.alpha = S[2], S[3], S[4]
-        self.q1[:] = self.p.phi1
-        self.q2[:] = self.p.phi1 + self.p.phi2
-        self.alpha[:] = np.nan  # contact angle on the object (NaN: none yet)
-        # rate of change of the joint angles over the last accepted step (d q1/dy, d gamma/dy),
-        # the secant predictor of the next step (NaN at the start of a stretch)
-        self.rate = S[5:7]
-        self.rate[:] = np.nan
-        self.first = np.zeros(n, dtype=np.int8)
-        self.events = np.zeros(n, dtype=np.int64)
+def _shape_rows(shape: Shape | None, r: np.ndarray) -> np.ndarray:
+    """The object's ``(kind, a, b, n)`` per grasp (engine units): a circle of radius ``r``
+    where ``shape`` is None."""
+    n = r.size
+    if shape is None:
+        return np.stack([np.full(n, E.CIRCLE), r, r, np.full(n, 2.0)], axis=1)
+    return E.shape_rows(shape, n)
 
-    def _init_brackets(self, n):
-        """Event location: the bracket ``[y, yb]``, the event clearance (Eval.margin) at both
-        ends as weighted by the Illinois rule, which end moved last (-1 y, +1 yb), and whether
-        the next trial is a bisection (1: the last secant step did not halve the bracket)."""
-        self.yb, self.ga, self.gb = self.S[7], self.S[8], self.S[9]
-        self.ga[:] = np.nan
-        self.gb[:] = np.nan
-        self.side, self.bisect = self.N[5], self.N[6]
 
-    def _init_forces(self, n):
-        """Peak forces (whole grasp, and leaving out the stuck tip), the last force, and the
-        last two accepted (travel, force) of the current smooth stretch (see _peak)."""
-        self.fmax, self.fmax_free, self.f_last, self.fn_last = self.S[10:14]
-        self.win_y, self.win_f = self.W[0:2].T, self.W[2:4].T
+def _history(H: np.ndarray, y0: float, phi1: float, phi2: float, kt: float) -> History:
+    """One grasp's recorded rows (:data:`grasplib.engine.HISTORY_FIELDS`, engine units) as a
+    :class:`History`, in order of travel."""
+    y, q1, q2, case, px, py, alpha, fN, fT, fR, ev = H[np.argsort(H[:, 0], kind="stable")].T
+    scale = 1.0 / kt
+    return History(
+        y=y, theta1=np.degrees(q1 - phi1), theta2=np.degrees(wrap_angle(q2 - q1) - phi2),
+        case=np.array(C.CASES, dtype=object)[case.astype(int)],
+        contact=np.stack([px, py], axis=1), alpha=np.degrees(alpha), center_y=y0 - y,
+        f_N=fN * scale, f_T=fT * scale, f_R=fR * scale,
+        event=np.array(C.EVENTS, dtype=object)[ev.astype(int)])
 
-    def _init_corners(self, n):
-        """Travel of the last hand-over between link 2 and the tip, of the first event of a
-        cluster and how many it had, of the last attempt to resolve a back-and-forth by
-        sticking (see _corner), and the last stuck tip that met link 2 (travel, link angles)."""
-        self.y_handover = np.full(n, -np.inf)
-        self.y_cluster = np.full(n, -np.inf)
-        self.n_cluster = np.zeros(n, dtype=np.int64)
-        self.y_corner = np.full(n, -np.inf)
-        self.y_corner_first = np.full(n, -np.inf)
-        self.n_corner = np.zeros(n, dtype=np.int64)
-        self.y_touch = np.full(n, -np.inf)
-        self.q_touch = np.zeros((2, n))
 
-    # -- bookkeeping -----------------------------------------------------------------------
-    def _aux(self, idx):
-        """Per-grasp case data of grasps ``idx``, with the last equilibrium (link angles and
-        normal force) that a case may start its iteration from."""
-        out = {k: v[idx] for k, v in self.aux.items()}
-        out["q1"], out["q2"], out["fn"] = self.q1[idx], self.q2[idx], self.fn_last[idx]
-        return out
-
-    def _z(self, idx, q1, q2, alpha, fn):
-        """Sliding-tip state rows ``(theta1, theta2, alpha, f_N)`` of grasps ``idx``."""
-        p = self.p
-        return np.stack([q1 - p.phi1[idx], wrap_angle(q2 - q1) - p.phi2[idx], alpha, fn], axis=1)
-
-    def _finish(self, idx, code):
-        self.outcome[idx] = code
-
-    def _log(self, idx, y, case, ev, event_codes):
-        """Record states (only when a history was asked for)."""
-        if not self.record or idx.size == 0:
-            return
-        self.rows.append(_Row(idx.copy(), y.copy(), ev.q1.copy(), ev.q2.copy(),
-                              np.asarray(case), ev.px.copy(), ev.py.copy(), ev.alpha.copy(),
-                              ev.fN.copy(), ev.fT.copy(), ev.fR.copy(),
-                              np.asarray(event_codes)))
-
-    def _accept(self, idx, y, ev, mask):
-        sel = idx[mask]
-        self.y[sel] = y[mask]
-        self.aux["u"][sel] = ev.u[mask]
-        self.aux["sigma"][sel] = ev.branch[mask]
-        self.q1[sel], self.q2[sel] = ev.q1[mask], ev.q2[mask]
-        self.alpha[sel], self.f_last[sel] = ev.alpha[mask], ev.fR[mask]
-        self.fn_last[sel] = ev.fN[mask]
-        self.ga[sel] = ev.margin[mask]
-        self._record_force(sel, ev.fR[mask])
-        self._peak(sel, y[mask], ev.fR[mask])
-        self.steps[sel] += 1
-        if self.record:
-            self._log(sel, y[mask], self.case[sel], _take_eval(ev, mask), 0)
-        over = sel[self.y[sel] > self.opts.max_travel]
-        self._finish(over, O_MAX_TRAVEL)
-
-    def _record_force(self, sel, f):
-        """Raise the peak forces of grasps ``sel`` to ``f`` (the case is the current one)."""
-        self.fmax[sel] = np.maximum(self.fmax[sel], f)
-        free = self.case[sel] != C.TS
-        self.fmax_free[sel[free]] = np.maximum(self.fmax_free[sel[free]], f[free])
-
-    def _peak(self, sel, y2, f2):
-        """Peak force between accepted steps: a parabola through the last three states.
-
-        Where the force rose and then fell, its maximum lies between steps; the vertex of the
-        interpolating parabola gives it to third order in the step, so the reported peak does
-        not depend on where the steps happen to fall.
-        """
-        (y0, y1), (f0, f1) = self.win_y[sel].T, self.win_f[sel].T
-        with np.errstate(invalid="ignore", divide="ignore"):
-            d1 = (f1 - f0) / (y1 - y0)
-            a = ((f2 - f1) / (y2 - y1) - d1) / (y2 - y0)
-            top = (f1 >= f0) & (f1 >= f2) & (a < 0.0)
-            ys = np.clip(0.5 * (y0 + y1) - d1 / (2.0 * a), y0, y2)
-            fs = f0 + d1 * (ys - y0) + a * (ys - y0) * (ys - y1)
-        fs = np.minimum(fs, f1 + np.abs(f1 - f0) + np.abs(f2 - f1))
-        top &= np.isfinite(fs)
-        self._record_force(sel[top], fs[top])
-        self.win_y[sel] = np.stack([y1, y2], axis=1)
-        self.win_f[sel] = np.stack([f1, f2], axis=1)
-
-    def _new_stretch(self, idx):
-        """A discontinuity or a case change: the force is not one smooth curve across it."""
-        self.win_y[idx] = np.nan
-        self.win_f[idx] = np.nan
-        self.rate[:, idx] = np.nan
-
-    # -- starting a contact ------------------------------------------------------------------
-    def start_contact(self, idx, kind, y_at, after_separation=False):
-        """Begin the contact found by :func:`first_contact` at travel ``y_at``."""
-        p = self.p
-        self.y[idx] = y_at
-        self._new_stretch(idx)
-        self.mode[idx] = _MODE_STEP
-        self.h[idx] = self.h0
-        none = idx[kind == K_NONE]
-        self._finish(none, O_ESCAPED if after_separation else O_NO_CONTACT)
-        self._finish(idx[kind == K_OUTSIDE], O_OUTSIDE)
-        tip = idx[kind == K_TIP]
-        if tip.size:
-            q1, q2 = p.phi1[tip], p.phi1[tip] + p.phi2[tip]
-            _, _, tx, ty = forward_kinematics(q1, q2, p.l[tip])
-            self._stick(tip, tx, ty)
-            # a straight finger bends at joint 2 the way the contact normal turns link 2
-            alpha = C.normal_of(p.shape.take(tip), self.aux["alpha_s"][tip])
-            j2x, j2y = p.l[tip] * np.cos(q1), p.l[tip] * np.sin(q1)
-            tau2 = (tx - j2x) * -np.cos(alpha) - (ty - j2y) * np.sin(alpha)
-            p.elbow[tip] = np.where((p.phi2[tip] == 0.0) & (tau2 < 0.0), -1.0, 1.0)
-        link2 = idx[kind == K_LINK2]
-        if link2.size:
-            q1, q2 = p.phi1[link2], p.phi1[link2] + p.phi2[link2]
-            cy = p.y0[link2] - self.y[link2]
-            cx = p.xc[link2]
-            if not p.circle:  # the contact point, where the circle has its centre's foot
-                sh = p.shape.take(link2)
-                cx, cy = sh.point(sh.param_of_normal(q2), cx, cy)
-            s_rest = ((cx - p.l[link2] * np.cos(q1)) * np.cos(q2)
-                      + (cy - p.l[link2] * np.sin(q1)) * np.sin(q2))
-            self._enter_link2(link2, q1, s_rest)
-        j2 = idx[kind == K_JOINT2]
-        if j2.size:
-            self._enter_joint2(j2, p.phi1[j2])
-        link1 = idx[kind == K_LINK1]
-        if link1.size:
-            self._enter_link1(link1)
-
-    def _enter_joint2(self, idx, q1_now):
-        cy = self.p.y0[idx] - self.y[idx]
-        self.case[idx] = C.J2
-        self.aux["sigma"][idx] = C.elbow_branch(q1_now, self.p.xc[idx], cy)
-
-    def _enter_link2(self, idx, q1_now, s):
-        cy = self.p.y0[idx] - self.y[idx]
-        self.case[idx] = C.L2
-        self.aux["u"][idx] = s
-        self.aux["sigma"][idx] = C.elbow_branch(q1_now, self.p.xc[idx], cy)
-
-    def _enter_link1(self, idx):
-        """Link-1 contact begins: apply the joint-2 actuation rule."""
-        p, opts = self.p.take(idx), self.opts
-        y = self.y[idx]
-        ev = C.evaluate(C.L1, p, y, self._aux(idx), opts)
-        self._record_force(idx, np.where(ev.ok, ev.fR, 0.0))
-        self._log(idx, y, C.L1, ev, C.E_TO_L1)
-        cy = p.y0 - y
-        if opts.link1 == "always":
-            passed = np.ones(idx.size, dtype=bool)
-        else:
-            point = "contact" if opts.link1 == "contact_point" else "tip"
-            passed = C.wrap_test(ev.q1, p.xc, cy, p.shape, p.l, point)
-        self._finish(idx[passed], O_LINK1_WRAP)
-        rest = idx[~passed]
-        if opts.link1 == "repeat":
-            self.case[rest] = C.L1
-        else:
-            self._finish(rest, O_WRAP_FAILED)
-
-    # -- events ----------------------------------------------------------------------------
-    def fire(self, idx, y, ev):
-        """Apply the events ``ev.event`` found at travel ``y`` (state ``ev``).
-
-        The state at the event becomes the current one; then each event goes to its handler
-        in :attr:`_HANDLERS` (events that end the grasp outright are in :data:`_ENDS`).
-        """
-        self._arrive(idx, y, ev)
-        code = self._classify(idx, y, ev)
-        case = self.case[idx]
-        cy = self.p.y0[idx] - y
-        for event, outcome in _ENDS.items():
-            self._finish(idx[code == event], outcome)
-        for event, name in _HANDLERS.items():
-            m = code == event
-            if m.any():
-                getattr(self, name)(idx[m], y[m], _take_eval(ev, m), case[m], cy[m])
-
-    def _arrive(self, idx, y, ev):
-        """Take the state at an event as the current one (a new smooth stretch starts)."""
-        self.y[idx] = y
-        self.q1[idx], self.q2[idx] = ev.q1, ev.q2
-        self.alpha[idx], self.f_last[idx] = ev.alpha, np.where(ev.ok, ev.fR, 0.0)
-        self.fn_last[idx] = ev.fN
-        # a stuck tip found outside its friction cone (slip, pull) is not a state the finger
-        # takes: its force is not counted (the last admissible stuck state was)
-        counted = ev.ok & (ev.event != C.E_SLIP) & (ev.event != C.E_PULL)
-        self._record_force(idx, np.where(counted, ev.fR, 0.0))
-        self._restart(idx, y)
-
-    def _classify(self, idx, y, ev):
-        """The events as they are handled: a separation through infinity is the friction
-        lock; a link-2/tip hand-over straight back is a corner (handled here, no event)."""
-        p = self.p
-        # a link-2 normal force that changes sign through infinity, not through zero, is the
-        # friction lock (both levers of the contact force vanish): the robot stalls
-        lock = ((ev.event == C.E_SEPARATE) & (self.case[idx] == C.L2)
-                & (np.abs(ev.fN) * p.l[idx] > p.k2[idx]) & (self.opts.lock == "stall"))
-        ev.event = np.where(lock, C.E_LOCK, ev.event).astype(ev.event.dtype)
-        self._log(idx, y, self.case[idx], ev, ev.event)
-        code = ev.event
-        case = self.case[idx]
-        touch = (code == C.E_TO_L2) & (case == C.TS)
-        self.y_touch[idx[touch]] = y[touch]
-        self.q_touch[:, idx[touch]] = ev.q1[touch], ev.q2[touch]
-        handover = ((code == C.E_TO_L2) & (case == C.TK)) | ((code == C.E_TO_TK) & (case == C.L2))
-        back = handover & (y - self.y_handover[idx] < 1e-6 * p.l[idx])
-        self.y_handover[idx[handover]] = y[handover]
-        if back.any():
-            self._corner(idx[back], y[back], ev.q1[back], ev.q2[back])
-            code = np.where(back, C.E_NONE, code)
-        return code
-
-    # -- event handlers (see _HANDLERS): grasps idx, travel y, their states ev, cases, centre
-    # heights cy -------------------------------------------------------------------------------
-    def _on_two_point(self, idx, y, ev, case, cy):
-        self._two_point(idx, ev.q1, ev.q2, ev.px, ev.py, cy, on_link2=case == C.L2)
-
-    def _on_slip(self, idx, y, ev, case, cy):
-        """The stuck tip breaks away: slide, from the stuck state or after the snap."""
-        sigma = np.where(ev.fT >= 0.0, 1.0, -1.0)
-        z = self._z(idx, ev.q1, ev.q2, ev.alpha, ev.fN)
-        if self.opts.breakaway == "snap":
-            z_new, ok = C.solve_tip_slide_from_rest(self.p.take(idx), y, ev.alpha, sigma,
-                                                    self.opts.eq5)
-            z = np.where(ok[:, None], z_new, z)
-        self._to_tip_slide(idx, z, sigma)
-
-    def _on_pull(self, idx, y, ev, case, cy):
-        self._pull(idx, y, ev)
-
-    def _on_to_link2(self, idx, y, ev, case, cy):
-        """The contact moves onto link 2 (from the tip, or from the joint-2 vertex)."""
-        p = self.p
-        j2 = case == C.J2
-        if j2.any():
-            # off the vertex onto the outer side of link 2: the object is outside the finger
-            sel = idx[j2]
-            dx = p.xc[sel] - p.l[sel] * np.cos(ev.q1[j2])
-            dy = cy[j2] - p.l[sel] * np.sin(ev.q1[j2])
-            outer = -dx * np.sin(ev.q2[j2]) + dy * np.cos(ev.q2[j2]) <= 0.0
-            self._finish(sel[outer], O_OUTSIDE)
-        live = self.outcome[idx] == O_RUNNING
-        s0 = np.where(np.isin(case, (C.TS, C.TK)), p.l[idx], 0.0)
-        self._enter_link2(idx[live], ev.q1[live], s0[live])
-
-    def _on_to_joint2(self, idx, y, ev, case, cy):
-        self._enter_joint2(idx, ev.q1)
-
-    def _on_to_tip_slide(self, idx, y, ev, case, cy):
-        at = C.line_contact_param(self.p.shape.take(idx), ev.q2)  # link 2 tangent at the tip
-        z = self._z(idx, ev.q1, ev.q2, at, ev.fN)
-        self._to_tip_slide(idx, z, np.ones(idx.size))
-
-    def _on_to_link1(self, idx, y, ev, case, cy):
-        p = self.p
-        outer = -p.xc[idx] * np.sin(ev.q1) + cy * np.cos(ev.q1) <= 0.0
-        self._finish(idx[outer], O_OUTSIDE)
-        if (~outer).any():
-            self._enter_link1(idx[~outer])
-
-    def _on_lock(self, idx, y, ev, case, cy):
-        self._finish(idx, O_LOCKED)
-        self.fmax[idx] = np.nan
-        self.fmax_free[idx] = np.nan
-
-    def _on_separate(self, idx, y, ev, case, cy):
-        self._separate(idx, y)
-
-    def _count_event(self, idx):
-        """Count an event; events that follow each other without travel form a cluster."""
-        self.events[idx] += 1
-        new = self.y[idx] - self.y_cluster[idx] > 1e-6 * self.p.l[idx]
-        self.y_cluster[idx[new]] = self.y[idx[new]]
-        self.n_cluster[idx[new]] = 0
-        self.n_cluster[idx] += 1
-
-    def _corner(self, idx, y, q1, q2):
-        """The contact went from link 2 to the tip and straight back (or the reverse).
-
-        At the tip with link 2 tangent neither sliding state continues: on link 2 the contact
-        would leave the link, at the sliding tip link 2 would cut into the object. The one
-        state left is a tip that sticks to the object where it is; if that too fails at the
-        same place (it needs more friction than the cone allows), or the corner comes back a
-        third time within 0.001 l of travel, the finger is jammed against the object and the
-        robot stalls (outcome ``jammed``).
-        """
-        p = self.p
-        # a corner reached from a stuck tip that met link 2 is that stuck state (the snaps
-        # in between moved the finger away from it)
-        touched = y - self.y_touch[idx] < 1e-4 * p.l[idx]
-        q1 = np.where(touched, self.q_touch[0, idx], q1)
-        q2 = np.where(touched, self.q_touch[1, idx], q2)
-        # the same corner again at once, or a third time within a short travel: jammed
-        near = y - self.y_corner_first[idx] < 1e-3 * p.l[idx]
-        self.n_corner[idx] = np.where(near, self.n_corner[idx] + 1, 1)
-        self.y_corner_first[idx] = np.where(near, self.y_corner_first[idx], y)
-        again = (y - self.y_corner[idx] < 1e-4 * p.l[idx]) | (self.n_corner[idx] >= 3)
-        self._finish(idx[again], O_JAMMED)
-        st = idx[~again]
-        if st.size:
-            _, _, tx, ty = forward_kinematics(q1[~again], q2[~again], p.l[st])
-            self.y_corner[st] = y[~again]
-            self._stick(st, tx, ty)
-
-    def _stick(self, idx, tx, ty):
-        """The tip at ``(tx, ty)`` sticks to the material point of the object it touches now."""
-        p = self.p
-        self.case[idx] = C.TS
-        self.aux["psx"][idx], self.aux["psy"][idx] = tx, ty
-        self.aux["ys"][idx] = self.y[idx]
-        self.aux["alpha_s"][idx] = C.boundary_param(p.shape.take(idx), tx, ty, p.xc[idx],
-                                                    p.y0[idx] - self.y[idx])
-
-    def _two_point(self, idx, q1, q2, px, py, cy, on_link2, alpha1=None):
-        """Two-point contact ends the travel: enveloping or not (``Options.enclosure``).
-
-        ``(px, py)`` is the contact on the second link, used by ``enclosure='contact'`` where
-        ``on_link2``; the default test uses the tip of link 2. ``alpha1`` is the contact angle
-        of the first contact on the object (default ``q1``: link 1 tangent to it).
-        """
-        _, _, tx, ty = forward_kinematics(q1, q2, self.p.l[idx])
-        if self.opts.enclosure == "contact":
-            tx, ty = np.where(on_link2, px, tx), np.where(on_link2, py, ty)
-        if self.opts.enclosure == "none":
-            ok = np.ones(idx.size, dtype=bool)
-        else:
-            ok = C.encloses(q1 if alpha1 is None else alpha1, tx, ty, self.p.xc[idx], cy,
-                            self.p.shape.take(idx))
-        self._finish(idx[ok], O_ENVELOPING)
-        self._finish(idx[~ok], O_NOT_ENVELOPING)
-
-    def _to_tip_slide(self, idx, z, sigma):
-        """Sliding tip from state rows ``z = (theta1, theta2, alpha, f_N)`` (after a snap,
-        those of the new equilibrium: the start of the continuation)."""
-        p = self.p
-        self.case[idx] = C.TK
-        self.aux["u"][idx] = z[:, 2]
-        self.aux["sigma"][idx] = sigma
-        self.q1[idx] = p.phi1[idx] + z[:, 0]
-        self.q2[idx] = self.q1[idx] + p.phi2[idx] + z[:, 1]
-        self.alpha[idx], self.fn_last[idx] = z[:, 2], z[:, 3]
-
-    def _pull(self, idx, y, stuck):
-        """A stuck tip would need a pulling force: find a sliding contact, else separate."""
-        p = self.p.take(idx)
-        found = np.zeros(idx.size, dtype=bool)
-        z = self._z(idx, stuck.q1, stuck.q2, stuck.alpha, np.abs(stuck.fN))
-        sig = np.ones(idx.size)
-        for sigma in (1.0, -1.0):
-            s = np.full(idx.size, sigma)
-            z_rest, ok_rest = C.solve_tip_slide_from_rest(p, y, stuck.alpha, s, self.opts.eq5)
-            z_cur, ok_cur = C.solve_tip_slide(p, y, z, s, self.opts.eq5)
-            q1 = p.phi1 + z_cur[:, 0]
-            ok_cur &= C.tip_slide_valid(p, z_cur[:, 2], q1, q1 + p.phi2 + z_cur[:, 1],
-                                        z_cur[:, 3])
-            for ok, zz in ((ok_rest, z_rest), (ok_cur, z_cur)):
-                take = ok & ~found
-                z[take], sig[take] = zz[take], sigma
-                found |= take
-        self._to_tip_slide(idx[found], z[found], sig[found])
-        if (~found).any():
-            self._separate(idx[~found], y[~found])
-
-    def _separate(self, idx, y):
-        """The contact force vanished: the finger springs back to rest; look for a new contact."""
-        p = self.p.take(idx)
-        cy = p.y0 - y
-        q1, q2 = p.phi1, p.phi1 + p.phi2
-        j2x, j2y = p.l * np.cos(q1), p.l * np.sin(q1)
-        if p.circle:
-            overlap = (_seg_dist(p.xc, cy, 0 * j2x, 0 * j2y, j2x, j2y) < p.r - 1e-9 * p.l) | (
-                _seg_dist(p.xc, cy, j2x, j2y, j2x + p.l * np.cos(q2), j2y + p.l * np.sin(q2))
-                < p.r - 1e-9 * p.l
-            )
-        else:
-            overlap = ((C.link1_gap(q1, p.xc, cy, p.shape, p.l) < -1e-9 * p.l)
-                       | C.link2_penetrates(q1, q2, p.xc, cy, p.shape, p.l)
-                       | (p.shape.distance(j2x, j2y, p.xc, cy) < -1e-9 * p.l))
-        self._finish(idx[overlap], O_OUTSIDE)
-        rest = idx[~overlap]
-        if rest.size:
-            pr = self.p.take(rest)
-            ynew, kind = first_contact(pr.phi1, pr.phi2, pr.shape, pr.xc, pr.l,
-                                       below=pr.y0 - y[~overlap])
-            y_at = np.where(np.isfinite(ynew), pr.y0 - ynew, y[~overlap])
-            self.q1[rest], self.q2[rest] = pr.phi1, pr.phi1 + pr.phi2
-            self.alpha[rest] = np.nan
-            self.start_contact(rest, kind, y_at, after_separation=True)
-
-    def branch_end(self, idx):
-        """Continuation cannot proceed past ``y``: the equilibrium branch ends (a fold).
-
-        A branch that ends with the object touching link 1 is a two-point contact; a
-        link-2 contact snaps along its tangency constraint (:meth:`_snap_link2`); a finger
-        already flat is at the deflection limit; anything else is a solver failure.
-        """
-        cases = self.case[idx]  # (a copy) grouped as they are now: a snap changes the case
-        for case in np.unique(cases):
-            sel = idx[cases == case]
-            p = self.p.take(sel)
-            y = self.y[sel]
-            ev = C.evaluate(int(case), p, y, self._aux(sel), self.opts)
-            gap = C.link1_gap(ev.q1, p.xc, p.y0 - y, p.shape, p.l)
-            touching = ev.ok & (gap < 1e-4 * p.l) & (case != C.L1)
-            if touching.any():
-                ev.event[:] = C.E_TWO_POINT
-                self.fire(sel[touching], y[touching], _take_eval(ev, touching))
-            rest = ~touching
-            flat = rest & (self.q1[sel] <= 1e-12)
-            self._finish(sel[flat], O_LIMIT)
-            rest &= ~flat
-            if case == C.TS:
-                # the stuck tip tried at a corner (see _corner) has no state either: jammed
-                corner = rest & (y - self.y_corner[sel] < 1e-6 * p.l)
-                self._finish(sel[corner], O_JAMMED)
-                rest &= ~corner
-            snap = {C.L2: self._snap_link2, C.TK: self._snap_tip}.get(int(case))
-            if snap is not None and rest.any():
-                self._log(sel[rest], y[rest], case, _take_eval(ev, rest), C.E_FOLD)
-                snap(sel[rest], ev.q1[rest])
-            else:
-                self._finish(sel[rest], O_SOLVER_FAILURE)
-
-    def _restart(self, idx, y):
-        """Grasps ``idx`` go on stepping from a new state (an event, a snap) at travel ``y``:
-        a new smooth stretch, counted as an event."""
-        self.y[idx] = y
-        self.mode[idx] = _MODE_STEP
-        self.h[idx] = self.h0
-        self._count_event(idx)
-        self._new_stretch(idx)
-
-    def _snap_tip(self, idx, _q1=None):
-        """Follow a sliding tip past a fold of its branch (:meth:`_scan_tip_slip`) and go on
-        from where the slip ends."""
-        p = self.p.take(idx)
-        y = self.y[idx] + 10 * self.opts.event_tol * p.l
-        sig = self.aux["sigma"][idx]
-        kind, qf, q2f, af, ff = self._scan_tip_slip(p, y, self.alpha[idx], sig)
-        cy = p.y0 - y
-        self._restart(idx, y)
-        self._finish(idx[kind < 0], O_SOLVER_FAILURE)
-        self._finish(idx[kind == 3], O_SLID_OFF)
-        self._finish(idx[kind == 4], O_LIMIT)
-        eq = kind == 0
-        if eq.any():
-            self._to_tip_slide(idx[eq], self._z(idx[eq], qf[eq], q2f[eq], af[eq], ff[eq]),
-                               sig[eq])
-        two = kind == 1
-        if two.any():
-            tx, ty = forward_kinematics(qf[two], q2f[two], p.l[two])[2:]
-            self._two_point(idx[two], qf[two], q2f[two], tx, ty, cy[two],
-                            on_link2=np.zeros(two.sum(), dtype=bool))
-        to2 = kind == 2
-        if to2.any():
-            self.q1[idx[to2]], self.q2[idx[to2]] = qf[to2], q2f[to2]
-            self._enter_link2(idx[to2], qf[to2], p.l[to2])
-        lost = kind == 5
-        if lost.any():
-            self._separate(idx[lost], y[lost])
-
-    def _scan_tip_slip(self, p, y, a0, sig, span=0.5 * np.pi, n=720):
-        """Slip of a sliding tip along the fixed object, from contact angle ``a0`` in its
-        sliding direction ``sig``, sampled at ``n`` angles over ``span`` radians.
-
-        Returns ``(kind, q1, q2, alpha, f_N)`` at the first of: 0 a new sliding equilibrium,
-        1 link 1 touching the object (two-point contact), 2 link 2 tangent at the tip (link-2
-        contact), 3 the tip sliding off, 4 the deflection limit, 5 the object out of the
-        finger's reach (contact lost); kind -1 (a solver failure) where none occurs.
-        """
-        m = a0.size
-        res0 = C.tip_slide_state(p, y, a0, sig, self.opts.eq5).res
-        a = a0[:, None] + sig[:, None] * np.linspace(0.0, span, n + 1)[None, 1:]
-        pg = p.take(np.repeat(np.arange(m), n))
-        st = C.tip_slide_state(pg, np.repeat(y, n), a.ravel(), np.repeat(sig, n), self.opts.eq5)
-        q1, q2, th1, th2, rho, a1, a2, res = (v.reshape(m, n) for v in st[2:])
-        k1, k2, l = p.k1[:, None], p.k2[:, None], p.l[:, None]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            fn = -(k1 * th1 * rho * a1 + k2 * th2 * l * a2) / ((rho * a1) ** 2 + (l * a2) ** 2)
-        column = p.shape.take(np.s_[:, None])
-        rel = wrap_angle(q2 - C.normal_of(column, a))
-        cy = (p.y0 - y)[:, None]
-        kind, first = _first_hit([
-            (np.sign(res) == -np.sign(res0)[:, None]) & (fn > 0.0),   # a new equilibrium
-            C.link1_penetrates(q1, p.xc[:, None], cy, column, l),  # two-point contact
-            np.sin(rel) < 0.0,                                   # link 2 tangent at the tip
-            np.cos(rel) < 0.0,                                   # slid off the tip
-            C.at_limit(q1, q2, l, self.opts.limit),              # the deflection limit
-            np.isnan(res),                                       # the object out of reach
-        ])
-        rows = np.arange(m)
-        return kind, q1[rows, first], q2[rows, first], a[rows, first], fn[rows, first]
-
-    def _snap_link2(self, idx, q0):
-        """Follow the unbalanced link-1 torque past a fold of the link-2 branch
-        (:meth:`_scan_link2_turn`) and go on from where the turn ends."""
-        p = self.p.take(idx)
-        y = self.y[idx] + 10 * self.opts.event_tol * p.l
-        kind, qf, sf, q2f = self._scan_link2_turn(p, y, q0, self.q2[idx])
-        cy = p.y0 - y
-        self._restart(idx, y)
-        self.q1[idx], self.q2[idx] = qf, q2f
-        self.alpha[idx] = C.line_contact_param(p.shape, q2f)
-        self._finish(idx[kind < 0], O_SOLVER_FAILURE)
-        self._finish(idx[kind == 5], O_LIMIT)
-        wedge = kind == 2
-        if wedge.any():
-            # the object sits in the crook: on joint 2 and on link 2; enclosure from there
-            j2x, j2y = p.l[wedge] * np.cos(qf[wedge]), p.l[wedge] * np.sin(qf[wedge])
-            self._two_point(idx[wedge], qf[wedge], q2f[wedge], j2x, j2y, cy[wedge],
-                            on_link2=np.zeros(wedge.sum(), dtype=bool),
-                            alpha1=C.normal_at(p.shape.take(wedge), j2x, j2y, p.xc[wedge],
-                                               cy[wedge]))
-        eq = kind == 0
-        self._enter_link2(idx[eq], qf[eq], sf[eq])
-        two = kind == 1
-        if two.any():
-            j2x, j2y = p.l[two] * np.cos(qf[two]), p.l[two] * np.sin(qf[two])
-            self._two_point(idx[two], qf[two], q2f[two], j2x + sf[two] * np.cos(q2f[two]),
-                            j2y + sf[two] * np.sin(q2f[two]), cy[two], on_link2=True)
-        j2 = kind == 3
-        self._enter_joint2(idx[j2], qf[j2])
-        tk = kind == 4
-        if tk.any():
-            pt = p.take(tk)
-            fn = C.link2_normal_force(pt, qf[tk], q2f[tk], sf[tk])
-            at = C.line_contact_param(pt.shape, q2f[tk])
-            self._to_tip_slide(idx[tk], self._z(idx[tk], qf[tk], q2f[tk], at, fn),
-                               np.ones(tk.sum()))
-
-    def _scan_link2_turn(self, p, y, q0, q2_now, span=0.5 * np.pi, n=900):
-        """Turn of link 1 from ``q0`` in the direction of its net torque, link 2 kept tangent
-        to the fixed object, sampled at ``n`` angles over ``span`` radians.
-
-        Returns ``(kind, q1, s, q2)`` at the first of: 0 a new equilibrium, 1 link 1 meeting
-        the object (two-point contact), 2 joint 2 meeting it with link 2 still on it (the
-        wedge; ``q2`` is then the last link-2 angle before, ``q2_now`` if none), 3 the contact
-        reaching joint 2, 4 the contact reaching the tip, 5 the deflection limit; kind -1 (a
-        solver failure) where none occurs.
-        """
-        r0, rp, rm = (C.link2_at_angle(p, y, q0 + d)[2] for d in (0.0, 1e-4, -1e-4))
-        # at a fold the residual has an extremum in q1 that just left zero: the net torque has
-        # the sign of its curvature there, whatever the round-off sign of r0
-        fold = (rp - r0) * (rm - r0) > 0.0
-        sgn = np.where(fold, np.sign(rp + rm - 2.0 * r0), np.sign(r0))
-        m = q0.size
-        q = q0[:, None] - sgn[:, None] * np.linspace(0.0, span, n + 1)[None, 1:]
-        pg = p.take(np.repeat(np.arange(m), n))
-        s, q2, res = (a.reshape(m, n) for a in C.link2_at_angle(pg, np.repeat(y, n), q.ravel()))
-        cy = (p.y0 - y)[:, None]
-        gap = C.link1_gap(q, p.xc[:, None], cy, p.shape.take(np.s_[:, None]), p.l[:, None])
-        kind, first = _first_hit([
-            np.sign(res) == -sgn[:, None],           # a new equilibrium
-            gap <= 0.0,                               # link 1 meets the object
-            np.isnan(s),                              # joint 2 meets it, link 2 still on it
-            s <= 0.0,                                 # the contact reaches joint 2
-            s >= p.l[:, None],                        # the contact reaches the tip
-            C.at_limit(q, q2, p.l[:, None], self.opts.limit),  # the deflection limit
-        ])
-        rows = np.arange(m)
-        qf, sf, q2f = q[rows, first], s[rows, first], q2[rows, first]
-        back = np.maximum(first - 1, 0)
-        q2f = np.where(kind == 2, np.where(first > 0, q2[rows, back], q2_now), q2f)
-        return kind, qf, sf, q2f
-
-    # -- the loop --------------------------------------------------------------------------
-    def run(self):
-        p = self.p
-        y0, kind = first_contact(p.phi1, p.phi2, p.shape, p.xc, p.l)
-        p.y0 = np.where(np.isfinite(y0), y0, 0.0)
-        self.first[:] = kind
-        tol = self.opts.event_tol * p.l
-        hmax = self.opts.max_step * p.l
-        # the circle's cases are stepped by the compiled kernel, the rest here (histories are
-        # recorded here only)
-        compiled = self.compiled and p.circle and not self.record
-        started = 0  # grasps 0 .. started - 1 have begun
-        for _ in range(self.max_iter):
-            act = np.nonzero(self.outcome[:started] == O_RUNNING)[0]
-            # top up (again, if the new grasps end at once: no contact, outside the finger)
-            while started < self.n and act.size < self.refill * self.width:
-                new = np.arange(started, min(self.n, started + self.width - act.size))
-                started += new.size
-                self.start_contact(new, kind[new], np.zeros(new.size))
-                act = np.nonzero(self.outcome[:started] == O_RUNNING)[0]
-            if act.size == 0:
+def _run(P: np.ndarray, cfg: np.ndarray, record: bool):
+    """Run the grasps of the table ``P``; returns the state arrays and, if ``record``, each
+    grasp's history rows."""
+    n = P.shape[0]
+    if not record:
+        S, N, A, W, H = E.new_state(n)
+        E.run_batch(P, cfg, S, N, A, W, H)
+        return S, N, None
+    S, N, A, W, _ = E.new_state(n)
+    rows = []
+    for i in range(n):  # one at a time: each with its own history buffer
+        cap = _HISTORY_ROWS
+        while True:
+            s, nn, a, w, h = E.new_state(1, cap)
+            p = P[i:i + 1].copy()
+            E.run_batch(p, cfg, s, nn, a, w, h)
+            used = int(nn[0, E.N_ROWS.index("n_rec")])
+            if used <= cap:
                 break
-            if compiled:
-                fast = np.isin(self.case[act], K.COMPILED_CASES)
-                if fast.any():
-                    self._iterate_compiled(act[fast], tol, hmax)
-                act = act[~fast]
-            for case in np.unique(self.case[act]):
-                idx = act[self.case[act] == case]
-                idx = idx[self.outcome[idx] == O_RUNNING]
-                if idx.size:
-                    self._iterate(int(case), idx, tol[idx], hmax[idx])
-        else:
-            self._finish(np.nonzero(self.outcome == O_RUNNING)[0], O_SOLVER_FAILURE)
-
-    def _iterate_compiled(self, idx, tol, hmax):
-        """Step grasps ``idx`` (circle, compiled cases) with :func:`grasplib.kernel.advance`
-        until each has an event or a branch end, then handle those as :meth:`_iterate`
-        does."""
-        p = self.p
-        # (y0 and elbow are set as grasps start: the table is taken now)
-        table = np.stack([p.phi1, p.phi2, p.k1, p.k2, p.mu, p.r, p.xc, p.l, p.y0, p.elbow])
-        out = np.empty((len(K.EVAL_FIELDS) + 1, idx.size))  # the fields, then the travel
-        status = K.advance(idx, table, self.S, self.N, self.A, self.W, tol, hmax,
-                           self.kernel_cfg, out)
-        fire = status == K.STATUS_FIRE
-        if fire.any():
-            cols = dict(zip(K.EVAL_FIELDS, out[:-1, fire], strict=True))
-            cols["ok"] = cols["ok"] != 0.0
-            cols["event"] = cols["event"].astype(np.int8)
-            self.fire(idx[fire], out[-1, fire], C.Eval(**cols))
-        dead = status == K.STATUS_DEAD
-        if dead.any():
-            self.branch_end(idx[dead])
-        self._watchdog(idx)
-
-    def _bracket_trial(self, idx, y, tol):
-        """Next trial travel inside the event brackets ``[y, yb]`` of grasps ``idx``.
-
-        Regula falsi on the event clearance with the Illinois weighting where both ends
-        carry a clearance of opposite sign, kept at least ``tol / 2`` inside the bracket;
-        bisection where an end has none (no equilibrium there: a fold) or the last secant
-        step did not halve the bracket.
-        """
-        yb, ga, gb = self.yb[idx], self.ga[idx], self.gb[idx]
-        w = yb - y
-        mid = y + 0.5 * w
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = ga / (ga - gb)
-        secant = (ga > 0.0) & (gb < 0.0) & np.isfinite(t) & (self.bisect[idx] == 0)
-        edge = np.minimum(0.5 * tol, 0.25 * w)
-        ys = np.clip(y + t * w, y + edge, yb - edge)
-        return np.where(secant, ys, mid), secant
-
-    def _iterate(self, case, idx, tol, hmax):
-        """One trial per grasp ``idx`` (all in contact case ``case``): a step, a bracket trial
-        or the event itself; then each grasp moves on (see the module docstring)."""
-        mode, y = self.mode[idx], self.y[idx]
-        width = self.yb[idx] - y
-        ymid, secant = self._bracket_trial(idx, y, tol)
-        ytry = np.where(mode == _MODE_STEP, y + self.h[idx],
-                        np.where(mode == _MODE_BRACKET, ymid, self.yb[idx]))
-        ev = C.evaluate(case, self.p.take(idx), ytry, self._aux(idx), self.opts)
-        ok, turn, rate = self._continues(idx, y, ytry, ev, mode == _MODE_STEP)
-        trig = ev.event != C.E_NONE
-        good = ok & ~trig
-        fold = self._advance(idx, mode, y, ytry, ev, good, turn, rate, hmax)
-        self._narrow(idx, mode, ytry, ev, ok, trig, good, secant, width, tol)
-        fire = (mode == _MODE_FIRE) & ok & trig
-        if fire.any():
-            self.fire(idx[fire], ytry[fire], _take_eval(ev, fire))
-        dead = ((mode == _MODE_FIRE) & ~ok) | fold
-        if dead.any():
-            self.branch_end(idx[dead])
-        self._watchdog(idx)
-
-    def _continues(self, idx, y, ytry, ev, stepping):
-        """Which solves continue the last equilibrium of grasps ``idx``; their largest turn
-        (radians) and joint-angle rates ``(d q1/dy, d gamma/dy)``.
-
-        A solve is not the continuation if a link angle or the contact point on the object
-        moved by more than the guard ``max_turn``; nor, for a step, if it bends away from the
-        secant prediction (the last step's rates) by more than half its own size: near a fold
-        such a step crosses onto the far (unstable) half of the branch.
-        """
-        d1 = wrap_angle(ev.q1 - self.q1[idx])
-        turn = np.maximum(np.abs(d1), np.abs(wrap_angle(ev.q2 - self.q2[idx])))
-        d_alpha = np.abs(wrap_angle(ev.alpha - self.alpha[idx]))
-        turn = np.where(np.isnan(d_alpha), turn, np.maximum(turn, d_alpha))
-        dy = ytry - y
-        d2 = wrap_angle(ev.q2 - ev.q1 - self.q2[idx] + self.q1[idx])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            dev = np.maximum(np.abs(d1 - self.rate[0, idx] * dy),
-                             np.abs(d2 - self.rate[1, idx] * dy))
-            bent = dev > np.maximum(0.5 * np.maximum(np.abs(d1), np.abs(d2)),
-                                    0.1 * self.max_turn)
-            rate = np.stack([d1 / dy, d2 / dy])
-        ok = ev.ok & (turn <= self.max_turn) & ~(bent & stepping)
-        return ok, turn, rate
-
-    def _advance(self, idx, mode, y, ytry, ev, good, turn, rate, hmax):
-        """Accept the good solves and adapt the steps; returns where the branch ends in a
-        run of steps with no progress (a fold approached without end)."""
-        step = mode == _MODE_STEP
-        # near a fold the solvable steps shrink without end: many accepted steps in a row with
-        # negligible progress mean the branch ends here
-        small = good & (ytry - y < 1e-6 * self.p.l[idx])
-        self.stalls[idx[small]] += 1
-        self.stalls[idx[good & ~small]] = 0
-        fold = small & (self.stalls[idx] >= self.max_stalls)
-        f_old = self.f_last[idx]
-        self._accept(idx, ytry, ev, good)
-        self.rate[:, idx[good]] = rate[:, good]
-        # longer steps only where the state and the force change little
-        calm = np.abs(ev.fR - f_old) <= 0.05 * np.maximum(np.abs(ev.fR), f_old) + 1e-12
-        grow = step & good & (turn < 0.5 * self.max_turn) & calm
-        self.h[idx[grow]] = np.minimum(2.0 * self.h[idx[grow]], hmax[grow])
-        # a bracket closed on a point that is fine when reached from nearby: the long step
-        # had jumped to another solution branch, so shorten the steps
-        again = (mode == _MODE_FIRE) & good
-        self.mode[idx[again]] = _MODE_STEP
-        self.h[idx[again]] *= 0.125
-        return fold
-
-    def _narrow(self, idx, mode, ytry, ev, ok, trig, good, secant, width, tol):
-        """Open, narrow and close the brackets of grasps ``idx`` (see :meth:`_bracket_trial`).
-
-        A step without a continuing solve is shortened fourfold (too long for Newton, or the
-        branch ends: a fold); once it is down to ``4 tol`` its end is bracketed like an event.
-        """
-        step, bracket = mode == _MODE_STEP, mode == _MODE_BRACKET
-        shorten = step & ~ok & (self.h[idx] > 4.0 * tol)
-        self.h[idx[shorten]] *= 0.25
-        start = step & (trig | ~ok) & ~shorten
-        self.mode[idx[start]] = _MODE_BRACKET
-        hi = start | (bracket & ~good)
-        self.yb[idx[hi]] = ytry[hi]
-        # the clearance at the new far end (none where there is no equilibrium)
-        self.gb[idx[hi]] = np.where(ok[hi], ev.margin[hi], np.nan)
-        self.side[idx[start]] = 0
-        self.bisect[idx[start]] = False
-        if bracket.any():
-            # Illinois: an end kept twice in a row has its clearance halved
-            lo = bracket & good
-            side = self.side[idx]
-            again_lo, again_hi = lo & (side == -1), bracket & ~good & ok & (side == 1)
-            self.gb[idx[again_lo]] *= 0.5
-            self.ga[idx[again_hi]] *= 0.5
-            self.side[idx[bracket]] = np.where(lo[bracket], -1, 1)
-            new_width = self.yb[idx] - self.y[idx]
-            self.bisect[idx[bracket]] = (secant & (new_width > 0.5 * width))[bracket]
-        closed = (start | bracket) & (self.yb[idx] - self.y[idx] <= tol)
-        self.mode[idx[closed]] = _MODE_FIRE
-
-    def _watchdog(self, idx):
-        """Corners handed back and forth, chattering and grasps that make no progress."""
-        # link 2 and the tip handing the contact back and forth without travel: the corner
-        cyc = idx[(self.n_cluster[idx] >= 6) & (self.outcome[idx] == O_RUNNING)
-                  & np.isin(self.case[idx], (C.L2, C.TK))]
-        if cyc.size:
-            self.n_cluster[cyc] = 0
-            self._corner(cyc, self.y[cyc], self.q1[cyc], self.q2[cyc])
-        stuck = idx[(self.events[idx] > self.max_events)
-                    | (self.steps[idx] > self.max_iter // 4)]
-        self._finish(stuck[self.outcome[stuck] == O_RUNNING], O_SOLVER_FAILURE)
-
-    def result(self) -> BatchResult:
-        p = self.p
-        kt = series_stiffness(p.k1, p.k2)
-        hist = _histories(self.rows, self.n, p) if self.record else None
-        return BatchResult(
-            outcome=self.outcome.astype(np.int8),
-            first_contact=self.first.copy(),
-            max_force=self.fmax * p.l / kt,
-            max_force_free=self.fmax_free * p.l / kt,
-            y_end=self.y / p.l,
-            theta1=np.degrees(self.q1 - p.phi1),
-            theta2=np.degrees(wrap_angle(self.q2 - self.q1) - p.phi2),
-            n_steps=self.steps.copy(),
-            history=hist,
-        )
-
-
-def _first_hit(conditions):
-    """For stacked conditions ``conditions[k][i, j]`` over samples ``j`` of rows ``i``: the
-    first sample where any holds and which (the first listed wins). Returns ``(kind, first)``,
-    ``kind`` -1 where none holds in a row."""
-    kinds = np.stack(conditions)
-    hit = kinds.any(axis=0)
-    rows = np.arange(kinds.shape[1])
-    first = hit.argmax(axis=1)
-    kind = np.where(hit.any(axis=1), kinds[:, rows, first].argmax(axis=0), -1)
-    return kind, first
-
-
-def _seg_dist(px, py, ax, ay, bx, by):
-    """Distance from points P to segments AB."""
-    dx, dy = bx - ax, by - ay
-    t = np.clip(((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy), 0.0, 1.0)
-    return np.hypot(px - ax - t * dx, py - ay - t * dy)
-
-
-def _take_eval(ev: C.Eval, mask) -> C.Eval:
-    return C.Eval(*(getattr(ev, f)[mask] for f in C.Eval.__dataclass_fields__))
-
-
-class _Row(NamedTuple):
-    """Recorded states of several grasps at once (engine units); ``case`` and ``event`` may
-    be scalars shared by all of them."""
-
-    grasp: np.ndarray
-    y: np.ndarray
-    q1: np.ndarray
-    q2: np.ndarray
-    case: np.ndarray
-    px: np.ndarray
-    py: np.ndarray
-    alpha: np.ndarray
-    fN: np.ndarray
-    fT: np.ndarray
-    fR: np.ndarray
-    event: np.ndarray
-
-
-def _histories(rows: list[_Row], n, p) -> list:
-    """Split the recorded rows into one :class:`History` per grasp."""
-    if not rows:
-        cols = _Row(*([np.zeros(0)] * len(_Row._fields)))
-    else:
-        cols = _Row(*(np.concatenate([np.broadcast_to(getattr(r, k), r.grasp.shape)
-                                      for r in rows]) for k in _Row._fields))
-    gi, y, q1, q2, case, px, py, alpha, fN, fT, fR, evc = cols
-    kt = series_stiffness(p.k1, p.k2)
-    out = []
-    case_names = np.array(C.CASES, dtype=object)
-    event_names = np.array(C.EVENTS, dtype=object)
-    for g in range(n):
-        sel = np.nonzero(gi == g)[0]
-        order = sel[np.argsort(y[sel], kind="stable")]
-        scale = p.l[g] / kt[g]
-        out.append(History(
-            y=y[order] / p.l[g],
-            theta1=np.degrees(q1[order] - p.phi1[g]),
-            theta2=np.degrees(wrap_angle(q2[order] - q1[order]) - p.phi2[g]),
-            case=case_names[case[order].astype(int)],
-            contact=np.stack([px[order], py[order]], axis=1) / p.l[g],
-            alpha=np.degrees(alpha[order]),
-            center_y=(p.y0[g] - y[order]) / p.l[g],
-            f_N=fN[order] * scale,
-            f_T=fT[order] * scale,
-            f_R=fR[order] * scale,
-            event=event_names[evc[order].astype(int)],
-        ))
-    return out
+            cap = used
+        P[i] = p[0]
+        S[i], N[i] = s[0], nn[0]
+        rows.append(h[0, :used])
+    return S, N, rows
 
 
 def simulate_batch(phi1, phi2, k_ratio, mu, r, x_c, *, length=1.0, k1=None,
                    options: Options | None = None, record: bool = False) -> BatchResult:
-    """Simulate many grasps at once (the vectorised core behind every study).
+    """Simulate many grasps at once (the core behind every study).
 
     All arguments broadcast to one shape and are flattened. Angles in degrees; ``r`` and
     ``x_c`` in the unit of ``length``; ``k1`` the absolute base stiffness (any unit; default
     ``k_ratio`` with ``k2 = 1``). ``r`` is the circle's radius or a
     :class:`grasplib.shapes.Shape` (its parameters broadcast with the other arguments).
-    Returns a :class:`BatchResult` in flattened order.
+    ``record`` keeps each grasp's :class:`History` (``BatchResult.history``). Returns a
+    :class:`BatchResult` in flattened order.
     """
     opts = check_instance("options", options, Options, allow_none=True) or Options()
     shape = r if isinstance(r, Shape) and type(r) is not Circle else None
@@ -1259,14 +359,30 @@ def simulate_batch(phi1, phi2, k_ratio, mu, r, x_c, *, length=1.0, k1=None,
     if shape is not None:  # the same shape, per grasp, in units of the link length
         shape = type(shape).unchecked(**dict(zip(sizes, flat[len(flat) - len(sizes):],
                                                  strict=True))).scaled(1.0 / length)
-    # the engine works in units of the link length and of k2: every reported quantity is
-    # normalised by them, so the magnitude of the stiffnesses cannot change a result
-    ones = np.ones_like(phi1)
-    p = C.Params(np.radians(phi1), np.radians(phi2), k_ratio, ones,
-                 mu, r / length, x_c / length, ones, np.zeros_like(phi1), shape=shape)
-    eng = _Engine(p, opts, record)
-    eng.run()
-    return eng.result()
+    # engine units: lengths in the link length, stiffnesses in k2
+    n = phi1.size
+    ones, zeros = np.ones(n), np.zeros(n)
+    P = np.column_stack([np.radians(phi1), np.radians(phi2), k_ratio, ones, mu, r / length,
+                         x_c / length, ones, zeros, ones, _shape_rows(shape, r / length)])
+    S, N, rows = _run(P, _config(opts), record)
+    col = {k: i for i, k in enumerate(E.S_ROWS)}
+    kt = series_stiffness(k_ratio, 1.0)
+    q1, q2 = S[:, col["q1"]], S[:, col["q2"]]
+    p1, p2 = P[:, 0], P[:, 1]
+    hist = None
+    if record:
+        hist = [_history(rows[i], P[i, 8], p1[i], p2[i], kt[i]) for i in range(n)]
+    return BatchResult(
+        outcome=N[:, E.N_ROWS.index("outcome")].astype(np.int8),
+        first_contact=N[:, E.N_ROWS.index("first")].astype(np.int8),
+        max_force=S[:, col["fmax"]] / kt,
+        max_force_free=S[:, col["fmax_free"]] / kt,
+        y_end=S[:, col["y"]].copy(),
+        theta1=np.degrees(q1 - p1),
+        theta2=np.degrees(wrap_angle(q2 - q1) - p2),
+        n_steps=N[:, E.N_ROWS.index("steps")].copy(),
+        history=hist,
+    )
 
 
 def simulate(finger: Finger, r: float | Shape, x_c: float,
