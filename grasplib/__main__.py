@@ -171,7 +171,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="grid step of y_box/x_box for the width sweep (default 0.125)")
     p.add_argument("--mu", type=float, default=2.0, help="friction coefficient (default 2)")
     p.add_argument("--jobs", type=int, default=None,
-                   help="worker processes (default: all cores; 1 = no pool)")
+                   help="worker processes, each on one thread (default: this process, "
+                   "numba's threads on every core; 1 = one thread)")
     p.add_argument("--out", default=None, help="output .npz (default data/sweep_<kind>.npz)")
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=_cmd_sweep)

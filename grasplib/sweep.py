@@ -7,6 +7,7 @@ import inspect
 import itertools
 import json
 import math
+import multiprocessing
 import os
 import shutil
 import signal
@@ -25,6 +26,7 @@ from typing import TextIO
 
 import numpy as np
 
+from . import engine
 from ._checks import (
     R_OVER_L_MAX,
     check_array_range,
@@ -260,14 +262,14 @@ FORMAT_VERSION = 2  # 2: meta carries data_sha256, a digest of every array
 _PACKAGE_DIR = Path(__file__).resolve().parent
 #: ``data/`` of a source checkout (read and written when grasplib runs from the project).
 DATA_DIR = _PACKAGE_DIR.parent / "data"
-#: Default upper size of a chunk (grasps). The engine costs about 3x more per grasp in batches
-#: of a few thousand than in batches of tens of thousands (numpy's fixed cost per call is spread
-#: over fewer grasps); with this size each default sweep is 6 equal tasks (3 per core on 2).
+#: Default upper size of a chunk (grasps): the unit of progress, of resuming an interrupted run
+#: and of the tasks given to an executor (each default sweep is 6 chunks).
 CHUNK_GRASPS = 65_000
 #: Caches shipped inside an installed package (``grasplib/data/`` in the wheel; read only).
 SHIPPED_DATA_DIR = _PACKAGE_DIR / "data"
-_SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "shapes.py", "contact.py", "simulate.py",
-                 "kernel.py", "_jit.py")
+_SOURCE_FILES = ("_checks.py", "codes.py", "shapes.py", "simulate.py", "_jit.py",
+                 "engine/__init__.py", "engine/objects.py", "engine/approach.py",
+                 "engine/finger.py", "engine/cases.py", "engine/travel.py")
 _CODE_FILL = -1
 _PER_X = ("outcome", "first_contact", "max_force", "max_force_free")
 _PER_CONFIG = ("x_c_max", "mean_force", "mean_force_free", "n_success", "n_solver_failures",
@@ -458,6 +460,8 @@ def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
     ``(n_r, n_phi1, n_second[, n_x])`` plus ``seconds`` (compute time) and ``n_grasps``. Runs
     in worker processes: pure function.
     """
+    if multiprocessing.parent_process() is not None:
+        engine.threads(1)  # a pool's worker: the pool already uses the cores
     t0 = time.perf_counter()
     shape = (len(chunk.r), len(chunk.phi1), len(chunk.second))
     width = 1.0 if chunk.family is None else chunk.family.width_factor  # half-width per r
@@ -531,8 +535,8 @@ def _empty_chunk(shape: tuple[int, ...], n_x: int) -> dict[str, np.ndarray]:
 # -- metadata and hashing ------------------------------------------------------------------------
 
 def source_hash() -> str:
-    """SHA-256 of the solver sources (:data:`_SOURCE_FILES`: validation, codes, geometry,
-    shapes, contact, simulate, kernel, the compile options) and of every function of this
+    """SHA-256 of the solver sources (:data:`_SOURCE_FILES`: validation, codes, shapes,
+    simulate, the compile options and the compiled engine) and of every function of this
     module that shapes the cached numbers (:data:`_HASHED_FUNCTIONS`): any change to them
     makes cached sweeps stale."""
     h = hashlib.sha256()
@@ -950,12 +954,18 @@ def _run_chunks(chunks: list[_Chunk], inputs: dict, executor: Executor | None,
         results[c.i_k, c.i_phi1] = res
         progress.update(int(res["n_grasps"]))
 
-    if executor is None and jobs == 1:
-        for c in todo:
-            done(c, _simulate_chunk(c))
+    if executor is None and (jobs is None or jobs == 1):
+        # this process: the engine spreads each chunk over numba's threads (one if jobs=1)
+        before = engine.threads()
+        engine.threads(1 if jobs == 1 else None)
+        try:
+            for c in todo:
+                done(c, _simulate_chunk(c))
+        finally:
+            engine.threads(before)
         return results
     own = executor is None
-    pool = ProcessPoolExecutor(max_workers=jobs or os.cpu_count(), initializer=_worker_init,
+    pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init,
                                initargs=(os.getpid(),)) if own else executor
     futures = {}
     try:
@@ -1099,9 +1109,11 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
 def _executor_name(executor: Executor | None, jobs: int | None) -> str:
     if executor is not None:
         return type(executor).__name__
+    if jobs is None:
+        return f"threads({engine.threads()})"
     if jobs == 1:
         return "serial"
-    return f"ProcessPoolExecutor({jobs or os.cpu_count()})"
+    return f"ProcessPoolExecutor({jobs})"
 
 
 def _phi1_blocks(geo: dict[str, np.ndarray], r: np.ndarray, dx: float,
@@ -1159,8 +1171,10 @@ def sweep_length(phi1=_PHI_GRID, phi2=_PHI_GRID, k_ratio=(0.1, 1.0, 10.0), r=(0.
         ``dask.distributed.Client(...).get_executor()``. Default: a ``ProcessPoolExecutor``
         with ``jobs`` workers.
     jobs : int, optional
-        Worker processes of the default executor (default ``os.cpu_count()``); ``jobs=1`` runs
-        in this process without a pool.
+        Default (None): this process, the compiled engine spreading each chunk over numba's
+        threads (every core). ``jobs=1``: this process, one thread. ``jobs=N > 1``: a pool of
+        ``N`` worker processes, each running the engine on one thread (one mechanism per
+        level: a worker never starts threads of its own).
     progress : bool
         Print a progress line (chunks done, grasps/s, ETA) on stderr.
     out : path, optional
