@@ -32,6 +32,11 @@ print(json.dumps({"x_c_max": gr.x_c_max, "mean_force": gr.mean_force,
 """
 
 
+def _module(folder: Path, stem: str) -> str:
+    """``engine.travel`` for ``engine/travel.py`` (``shapes`` for ``shapes.py``)."""
+    return ".".join((*folder.parts, stem))
+
+
 def _run(pkg: Path, home: Path) -> tuple[dict, list[str], str]:
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
     env.update(PYTHONPATH=str(pkg), HOME=str(home), XDG_CACHE_HOME=str(home / "xdg"),
@@ -52,11 +57,15 @@ def test_damaged_cache_is_discarded_and_rebuilt(tmp_path):
                     ignore=shutil.ignore_patterns("*.pyc"))
     want, warned, err = _run(pkg, home)
     assert warned == [], err
-    cached = sorted((pkg / "grasplib" / "__pycache__").glob("*.nb[ic]"))
-    modules = {p.name.split(".")[0] for p in cached}
-    compiled = {p.stem for p in (ROOT / "grasplib").glob("*.py")
-                if "from ._jit import jit" in p.read_text(encoding="utf-8")}
-    assert compiled and modules == compiled, (modules, compiled)  # every compiled module
+    cached = sorted((pkg / "grasplib").glob("**/__pycache__/*.nb[ic]"))
+    modules = {_module(p.parent.parent.relative_to(pkg / "grasplib"), p.name.split(".")[0])
+               for p in cached}
+    compiled = {_module(p.parent.relative_to(ROOT / "grasplib"), p.stem)
+                for p in (ROOT / "grasplib").glob("**/*.py")
+                if "_jit import jit" in p.read_text(encoding="utf-8")}
+    engine = {m for m in compiled if m.startswith("engine.")}
+    # every module of the engine is cached (the run uses them all); nothing else is
+    assert engine and engine <= modules <= compiled, (modules, compiled)
     for p in cached:
         p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])
     got, warned, err = _run(pkg, home)

@@ -41,6 +41,9 @@ __all__ = ["CFG_FIELDS", "EVAL_FIELDS", "PARAM_ROWS", "S_ROWS", "N_ROWS", "HISTO
 
 #: Batches smaller than this run on the calling thread (starting the threads costs more).
 PARALLEL_MIN = 16
+#: Grasps a thread takes at a time: grasps differ in cost by orders of magnitude and a batch
+#: is ordered by configuration, so equal static shares would leave a thread idle.
+PARALLEL_CHUNK = 4
 _parallel_lock = threading.Lock()
 _threads: int | None = None
 
@@ -51,9 +54,11 @@ def threads(n: int | None = None) -> int:
     use the cores). The default is numba's (the cores, or ``NUMBA_NUM_THREADS``)."""
     global _threads
     if n is not None:
-        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= numba.config.NUMBA_NUM_THREADS:
-            raise ValueError(f"n (threads) must be an integer in [1, "
-                             f"{numba.config.NUMBA_NUM_THREADS}], got {n!r}")
+        top = numba.config.NUMBA_NUM_THREADS
+        if isinstance(n, bool) or not isinstance(n, int):
+            raise TypeError(f"n (threads) must be an integer, got {n!r}")
+        if not 1 <= n <= top:
+            raise ValueError(f"n (threads) must be in [1, {top}], got {n}")
         _threads = n
     return numba.config.NUMBA_NUM_THREADS if _threads is None else _threads
 
@@ -72,9 +77,11 @@ def run_batch(P, cfg, S, N, A, W, H) -> None:
         try:
             previous = numba.get_num_threads()
             numba.set_num_threads(nt)
+            chunk = numba.set_parallel_chunksize(PARALLEL_CHUNK)
             try:
                 run_parallel(P, cfg, S, N, A, W, H)
             finally:
+                numba.set_parallel_chunksize(chunk)
                 numba.set_num_threads(previous)
         finally:
             _parallel_lock.release()

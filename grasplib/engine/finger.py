@@ -13,8 +13,6 @@ Scalar forms of numpy's elementwise rules (``_max`` is ``np.maximum``: NaN if ei
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .._jit import jit
@@ -85,8 +83,20 @@ def _sign(a):
 
 @jit
 def wrap(a):
-    """:func:`grasplib.geometry.wrap_angle`: ``a`` reduced to ``(-pi, pi]``."""
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+    """:func:`grasplib.geometry.wrap_angle`: ``a`` reduced to ``(-pi, pi]``.
+
+    ``np.mod(x, 2 pi)`` is ``x`` itself for ``0 < x < 2 pi`` and ``x + 2 pi`` for
+    ``-2 pi < x < 0`` (numpy's rule: the remainder of ``fmod``, exact there, takes the
+    divisor's sign), ``+0`` for ``x = 0``: those cases, nearly all of them, skip the call."""
+    x = np.pi - a
+    m = 2.0 * np.pi
+    if 0.0 < x < m:
+        return np.pi - x
+    if -m < x < 0.0:
+        return np.pi - (x + m)
+    if x == 0.0:
+        return np.pi - 0.0
+    return np.pi - np.mod(x, m)
 
 
 # -- the finger ------------------------------------------------------------------------------
