@@ -2,8 +2,9 @@
 
 Times, in one run and on one core each:
 
-* the fast engine: :func:`grasplib.sweep.sweep_length` (vectorised continuation with event
-  location, one :func:`grasplib.simulate_batch` call per chunk) run in this process;
+* the fast engine: :func:`grasplib.sweep.sweep_length` (the compiled engine, continuation
+  with event location, one :func:`grasplib.simulate_batch` call per chunk) run in this
+  process on one thread;
 * the reference: :func:`grasplib.reference.reference_grasp_range` (scalar loop over grasps,
   fixed travel steps of 0.002 l, a ``scipy.optimize`` root-find per step),
 
@@ -18,8 +19,9 @@ It then times both on two sets of grasp ranges, each solved by the engine as one
 ranges, phi1 and phi2 uniform in [0, 90] deg, k1/k2 in {0.1, 1, 10}, r/l in {0.1, 0.5, 0.9}),
 and prints the CPU-time ratio reference / engine for each.
 
-With ``--full-sweeps`` it instead runs both full sweeps on ``--jobs`` processes (default 2),
-prints their wall times and checks their arrays against the caches in ``data/``.
+With ``--full-sweeps`` it instead runs both full sweeps (default: in this process on every
+core; ``--jobs N``: N worker processes), prints their wall times and checks their arrays
+against the caches in ``data/``.
 
 Usage: ``python benchmarks/bench_sweep.py [--quick] [--n N] [--sets-only] [--full-sweeps]``
 (``--quick``: one configuration and a 5-range sample).
@@ -28,13 +30,13 @@ Usage: ``python benchmarks/bench_sweep.py [--quick] [--n N] [--sets-only] [--ful
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import sys
 import time
 
 import numpy as np
 
+from grasplib import engine
 from grasplib.geometry import Finger
 from grasplib.reference import reference_grasp_range
 from grasplib.sweep import DATA_DIR, batch_ranges, read_sweep, sweep_length, sweep_width
@@ -103,45 +105,41 @@ def random_set(n: int, seed: int = 0) -> list[tuple[float, float, float, float]]
 
 
 def warm_up() -> float:
-    """Load (or, on a machine that never ran it, compile) the engine's compiled kernel, so that
-    it does not count in the timings; returns the seconds it took (once per process)."""
+    """Load (or, on a machine that never ran it, compile) the compiled engine, so that it does
+    not count in the timings; returns the seconds it took (once per process)."""
     t0 = time.perf_counter()
     batch_ranges([Finger(25.0, 45.0, 0.1, MU)], [0.5], dx=0.5)
     return time.perf_counter() - t0
 
 
-def _engine_cpu(fingers, radii, compiled: bool):
-    """CPU seconds and results of :func:`batch_ranges` on the compiled kernel or numpy alone."""
-    engine = importlib.import_module("grasplib.simulate")._Engine
-    saved, engine.compiled = engine.compiled, compiled
+def _engine_cpu(fingers, radii):
+    """CPU seconds and results of :func:`batch_ranges` (the engine on one thread, as the
+    reference runs)."""
+    before = engine.threads()
+    engine.threads(1)
     try:
         c0 = time.process_time()
         out = batch_ranges(fingers, radii)
         return time.process_time() - c0, out
     finally:
-        engine.compiled = saved
+        engine.threads(before)
 
 
 def ratio_on(label: str, ranges) -> float:
-    """CPU seconds of the engine (one batch; compiled kernel, and numpy alone for comparison)
-    and of the reference on ``ranges``; prints them, the ratio and any range on which the
-    engine and the reference disagree (or the two engine paths differ); returns the ratio."""
+    """CPU seconds of the engine (one batch) and of the reference on ``ranges``; prints them,
+    the ratio and any range on which the engine and the reference disagree; returns the
+    ratio."""
     fingers = [Finger(a, b, k, MU) for a, b, k, _ in ranges]
     radii = [r for *_, r in ranges]
-    t_fast, fast = _engine_cpu(fingers, radii, True)
-    t_numpy, slow = _engine_cpu(fingers, radii, False)
+    t_fast, fast = _engine_cpu(fingers, radii)
     c0 = time.process_time()
     ref = [reference_grasp_range(a, b, k, MU, r)["x_c_max"] for a, b, k, r in ranges]
     t_ref = time.process_time() - c0
     differ = [(c, g.x_c_max, x) for c, g, x in zip(ranges, fast, ref, strict=True)
               if abs(g.x_c_max - x) > 1e-9]
-    paths = sum(not (np.array_equal(a.outcome, b.outcome)
-                     and np.array_equal(a.max_force, b.max_force, equal_nan=True))
-                for a, b in zip(fast, slow, strict=True))
     print(f"{label}: {len(ranges)} grasp ranges, {sum(g.x_c.size for g in fast):,} grasps; "
-          f"engine {t_fast:.3f} s CPU (numpy alone {t_numpy:.2f} s: {t_ref / t_numpy:.0f}x), "
-          f"reference {t_ref:.1f} s CPU: {t_ref / t_fast:.0f}x; (x_c)_max differs from the "
-          f"reference on {len(differ)}; the two engine paths differ on {paths}")
+          f"engine {t_fast:.3f} s CPU, reference {t_ref:.1f} s CPU: {t_ref / t_fast:.0f}x; "
+          f"(x_c)_max differs from the reference on {len(differ)}")
     for c, a, b in differ:
         print(f"  differs {c}: engine {a:.2f}, reference {b:.2f}")
     return t_ref / t_fast
@@ -167,8 +165,9 @@ def measured_full_sweeps() -> list[str]:
     return lines
 
 
-def full_sweeps(jobs: int) -> int:
-    """Run both full sweeps (Figs 5-8) on ``jobs`` worker processes, print their wall times
+def full_sweeps(jobs: int | None) -> int:
+    """Run both full sweeps (Figs 5-8) (``jobs`` as :func:`grasplib.sweep_length` takes it:
+    default this process on every core), print their wall times
     and whether their arrays equal the caches in ``data/``; returns 1 if any differs."""
     bad = 0
     total = 0.0
@@ -186,8 +185,8 @@ def full_sweeps(jobs: int) -> int:
             same = "identical to the cache" if not diff else f"DIFFERS from the cache in {diff}"
             bad |= bool(diff)
         print(f"full {name} sweep: {s.meta['timing']['n_grasps']:,} grasps, {wall:.1f} s wall "
-              f"on {jobs} processes ({s.meta['timing']['n_chunks']} chunks); {same}")
-    print(f"both full sweeps: {total:.1f} s wall (target < 40 s on 2 cores); load average "
+              f"({s.meta['timing']['executor']}, {s.meta['timing']['n_chunks']} chunks); {same}")
+    print(f"both full sweeps: {total:.1f} s wall (target < 10 s on 2 cores); load average "
           f"{os.getloadavg()[0]:.2f}")
     return int(bad)
 
@@ -201,12 +200,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--full-sweeps", action="store_true",
                         help="only time the two full sweeps (Figs 5-8) and check them "
                              "against the caches")
-    parser.add_argument("--jobs", type=int, default=2, help="worker processes for --full-sweeps")
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="--full-sweeps: worker processes (default: this process, numba's "
+                             "threads on every core)")
     args = parser.parse_args(argv)
     if args.full_sweeps:
         return full_sweeps(args.jobs)
-    print(f"compiled kernel loaded in {warm_up():.1f} s (once per process; the first run on a "
-          "machine compiles it, about 15 s, and caches it on disk)")
+    print(f"compiled engine loaded in {warm_up():.1f} s (once per process; the first run on a "
+          "machine compiles it, about a minute, and caches it on disk)")
     if args.sets_only or not args.quick:
         ratio_on("issue set", ISSUE_SET if not args.quick else ISSUE_SET[:1])
         ratio_on("random sample", random_set(5 if args.quick else args.n))
