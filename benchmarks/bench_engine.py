@@ -21,8 +21,8 @@ issue set
     tree's own ``benchmarks/bench_sweep.py --sets-only --n 1`` prints it (its one-range
     random sample is ignored).
 full sweeps (``--full-sweeps``)
-    Wall seconds of both full sweeps (Figs 5-8) on 2 processes, as
-    ``bench_sweep.py --full-sweeps`` prints them.
+    Wall seconds of both full sweeps (Figs 5-8), as the tree's ``bench_sweep.py
+    --full-sweeps`` runs them (its own default executor) and prints them.
 chapter 14 (``--chapter14``)
     Wall seconds of executing ``book/14_beyond_circles.ipynb`` at full size
     (``GRASPBOOK_TEST`` unset) with nbclient, as nbmake does for ``make book``, on a copy in
@@ -246,7 +246,7 @@ ROWS = [
     *[(f"sim_{x}", f"simulate x_c={x} (ms)", "", None) for x in SIM_XC[2:]],
     ("issue", "issue set: reference / engine CPU (x)", ">= 250x", lambda b, a: a >= 250),
     ("explorer", "explorer slider move, median (ms)", "< 100 ms", lambda b, a: a < 100),
-    ("sweeps", "both full sweeps, 2 processes (s wall)", "< 10 s", lambda b, a: a < 10),
+    ("sweeps", "both full sweeps (s wall)", "< 10 s", lambda b, a: a < 10),
     ("chapter14", "chapter 14 full size (s wall)", "after/before <= 0.2",
      lambda b, a: b / a >= 5),
 ]
