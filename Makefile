@@ -55,7 +55,7 @@ test: $(STAMP)
 PY ?= python3.13
 PKG_VENV = .venv-py$(shell $(PY) -c "import sys; print(*sys.version_info[:2], sep=str())")
 PACKAGE_TESTS := tests/test_api.py tests/test_closure.py tests/test_codes.py \
-	tests/test_contact.py tests/test_geometry.py tests/test_kernel.py \
+	tests/test_contact.py tests/test_geometry.py tests/test_engine.py \
 	tests/test_numba_cache.py tests/test_shapes.py tests/test_simulate.py tests/test_sweep.py \
 	tests/test_hardening.py
 test-package:

@@ -17,7 +17,6 @@ pool's worker, or while another thread of this process runs a parallel batch).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import NamedTuple
 
 import numpy as np
 
@@ -37,18 +36,13 @@ from ._checks import (
     check_positive,
     check_range,
 )
-from .codes import Outcome, labels
+from ._jit import jit
+from .codes import Event, Outcome, labels
+from .engine import cases as EC
+from .engine import finger as EF
 from .geometry import (
     CONTACT_KINDS,
-    K_JOINT2,
-    K_LINK1,
-    K_LINK2,
-    K_NONE,
-    K_OUTSIDE,
-    K_TIP,
     Finger,
-    first_contact,
-    forward_kinematics,
     series_stiffness,
     wrap_angle,
 )
@@ -73,6 +67,7 @@ OUTCOMES = labels(Outcome)
  O_NO_CONTACT, O_OUTSIDE, O_SLID_OFF, O_ESCAPED, O_MAX_TRAVEL, O_JAMMED, O_LOCKED,
  O_SOLVER_FAILURE) = Outcome
 SUCCESS_OUTCOMES = (Outcome.ENVELOPING.label, Outcome.LINK1_WRAP.label)
+_E_TO_L2 = int(Event.TO_LINK2)
 
 _CHOICES = {
     "enclosure": ("tip", "contact", "none"),
@@ -457,6 +452,33 @@ class ContinuedTravel:
         return self.ended_by == "distance"
 
 
+@jit
+def _continued(p, cfg, y):
+    """The states of :func:`continue_travel` at the travels ``y`` (engine units, the grasp's
+    column ``p``): link 1 alone (its contact case), link 2 at its rest angle unless it then
+    overlaps the object, where it touches too (tangent, or its tip on the object). Returns
+    ``(q1, q2, fN1, fN2, ok, enclosed)``."""
+    n = y.size
+    q1, q2, fn1, fn2 = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
+    ok, enclosed = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+    sh = EC.shape_of(p)
+    xc = p[6]
+    for i in range(n):
+        cy = p[8] - y[i]
+        ev = EC._eval_link1(p, y[i], 0.0, 0.0, cfg)
+        a, b = ev[2], ev[3]
+        q1[i], q2[i], fn1[i] = a, b, ev[7]
+        ok[i] = ev[0] and ev[10] != _E_TO_L2
+        if EF.link2_penetrates(a, b, xc, cy, sh, 1.0):
+            foot = (xc - np.cos(a)) * np.cos(b) + (cy - np.sin(a)) * np.sin(b)
+            _, q2[i], fn1[i], fn2[i], good = EC.two_point_state(p, y[i], foot < 1.0, b)
+            ok[i] = ok[i] and good and fn2[i] >= -1e-12
+        j2x, j2y = np.cos(a), np.sin(a)
+        tx, ty = j2x + np.cos(q2[i]), j2y + np.sin(q2[i])
+        enclosed[i] = EF.encloses(a, tx, ty, xc, cy, sh)
+    return q1, q2, fn1, fn2, ok, enclosed
+
+
 def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTravel:
     """Keep advancing a grasp that ended in two-point contact.
 
@@ -476,32 +498,15 @@ def continue_travel(grasp: Grasp, distance: float, n: int = 400) -> ContinuedTra
         raise ValueError(f"grasp must end in two-point contact, its outcome is {grasp.outcome!r}")
     f = grasp.finger
     h = grasp.history
-    # the object in units of l, one copy per sample (a circle is its radius)
-    shape = grasp.r.scaled(1.0 / f.length).broadcast((n,)) if isinstance(grasp.r, Shape) else None
-    r = grasp.r / f.length if shape is None else shape.half_width
-    xc = grasp.x_c / f.length
+    # the grasp's parameter column in engine units (lengths in l, stiffnesses in k2)
+    shape = grasp.r.scaled(1.0 / f.length) if isinstance(grasp.r, Shape) else grasp.r / f.length
+    r = shape.half_width if isinstance(shape, Shape) else shape
     y0 = h.center_y[-1] + h.y[-1]
     k1, k2 = f.k_ratio, 1.0
-    p = C.Params(*(np.broadcast_to(v, (n,)).astype(float) for v in (
-        np.radians(f.phi1), np.radians(f.phi2), k1, k2, f.mu, r, xc, 1.0, y0)), shape=shape)
+    p = np.concatenate([[np.radians(f.phi1), np.radians(f.phi2), k1, k2, f.mu, r,
+                         grasp.x_c / f.length, 1.0, y0, 1.0], E.shape_rows(shape, 1)[0]])
     y = h.y[-1] + np.linspace(0.0, distance, n)
-    cy = y0 - y
-    # link 1 alone, link 2 at its rest angle
-    ev = C.evaluate(C.L1, p, y, {"u": np.zeros(n), "sigma": np.zeros(n)},
-                    grasp.options)
-    q1, q2, fn1 = ev.q1, ev.q2, ev.fN
-    fn2 = np.zeros(n)
-    ok = ev.ok & ~(ev.event == C.E_TO_L2)
-    touch = C.link2_penetrates(q1, q2, xc, cy, p.shape, 1.0)
-    j2x, j2y = np.cos(q1), np.sin(q1)
-    foot = (xc - j2x) * np.cos(q2) + (cy - j2y) * np.sin(q2)
-    for second, where in (("link2", touch & (foot < 1.0)), ("tip", touch & (foot >= 1.0))):
-        if where.any():
-            a, b, c, d, e = C.two_point_state(p.take(where), y[where], second, q2[where])
-            q2[where], fn1[where], fn2[where] = b, c, d
-            ok[where] &= e & (d >= -1e-12)
-    _, _, tx, ty = forward_kinematics(q1, q2)
-    enclosed = C.encloses(q1, tx, ty, xc, cy, p.shape)
+    q1, q2, fn1, fn2, ok, enclosed = _continued(p, _config(grasp.options), y)
     stops = [("geometry", ~ok), ("link1_lifts", fn1 < -1e-12),
              ("deflection_limit", q1 < 0.0), ("enclosure_lost", ~enclosed)]
     end, ended_by = n, "distance"

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -194,37 +198,38 @@ def test_batch_equals_single_grasps():
         assert batch.max_force[i] == pytest.approx(g.max_force, rel=1e-9, abs=1e-12)
 
 
-def test_working_set_does_not_change_results(monkeypatch):
-    """A batch longer than the engine's working set is fed through it as grasps finish: the
-    numbers are those of the whole batch at once."""
-    import sys
-
-    engine = sys.modules["grasplib.simulate"]._Engine
+def test_batch_size_and_order_do_not_change_results():
+    """A grasp's numbers do not depend on the batch it runs in: the whole batch, the same
+    grasps in reverse order and in chunks (of 16, run in parallel, and of 7, run on one
+    thread) give the same numbers exactly."""
     rng = np.random.default_rng(3)
     n = 120
-    args = (rng.uniform(0, 90, n), rng.uniform(0, 90, n), rng.choice([0.1, 1.0, 10.0], n), MU,
+    args = (rng.uniform(0, 90, n), rng.uniform(0, 90, n), rng.choice([0.1, 1.0, 10.0], n),
             rng.choice([0.1, 0.5, 0.9], n), rng.uniform(0.0, 1.5, n))
-    whole = simulate_batch(*args)
-    monkeypatch.setattr(engine, "width", 16)
-    fed = simulate_batch(*args)
-    np.testing.assert_array_equal(fed.outcome, whole.outcome)
-    np.testing.assert_array_equal(fed.max_force, whole.max_force)
-    np.testing.assert_array_equal(fed.y_end, whole.y_end)
+    whole = simulate_batch(*args[:3], MU, *args[3:])
+    back = simulate_batch(*(a[::-1] for a in args[:3]), MU, *(a[::-1] for a in args[3:]))
+    for name in ("outcome", "max_force", "y_end", "n_steps"):
+        np.testing.assert_array_equal(getattr(back, name)[::-1], getattr(whole, name))
+    for size in (16, 7):
+        parts = [simulate_batch(*(a[i:i + size] for a in args[:3]), MU,
+                                *(a[i:i + size] for a in args[3:])) for i in range(0, n, size)]
+        for name in ("outcome", "max_force", "y_end", "n_steps"):
+            np.testing.assert_array_equal(np.concatenate([getattr(p, name) for p in parts]),
+                                          getattr(whole, name), err_msg=f"{size}: {name}")
 
 
-def test_working_set_refills_past_grasps_that_end_at_once(monkeypatch):
-    """A top-up of the working set whose grasps all end at first contact (no contact) does not
-    end the run: the grasps after it are still simulated (they once stayed 'running')."""
-    import sys
-
-    monkeypatch.setattr(sys.modules["grasplib.simulate"]._Engine, "width", 4)
-    x_c = np.array([0.3] * 4 + [2.5] * 4 + [0.3] * 4)
-    fed = simulate_batch(25.0, 45.0, 0.1, MU, 0.5, x_c)
-    assert OUTCOMES.index("running") not in fed.outcome
-    monkeypatch.undo()
-    whole = simulate_batch(25.0, 45.0, 0.1, MU, 0.5, x_c)
-    np.testing.assert_array_equal(fed.outcome, whole.outcome)
-    np.testing.assert_array_equal(fed.max_force, whole.max_force)
+def test_grasps_that_end_at_first_contact_do_not_stop_the_batch():
+    """Grasps that end at once (no contact) between others do not end the run: every grasp
+    after them is still simulated (they once stayed 'running'), as it is alone."""
+    x_c = np.tile([0.3] * 4 + [2.5] * 4 + [0.3] * 4, 2)  # 24 grasps: a parallel batch
+    batch = simulate_batch(25.0, 45.0, 0.1, MU, 0.5, x_c)
+    assert OUTCOMES.index("running") not in batch.outcome
+    assert (batch.outcome == OUTCOMES.index("no_contact")).sum() == 8
+    for x in (0.3, 2.5):
+        alone = simulate_batch(25.0, 45.0, 0.1, MU, 0.5, x)
+        at = x_c == x
+        assert np.all(batch.outcome[at] == alone.outcome[0])
+        np.testing.assert_array_equal(batch.max_force[at], np.full(at.sum(), alone.max_force[0]))
 
 
 def test_enclosure_is_mirror_symmetric():
@@ -292,61 +297,76 @@ def test_continued_travel_starts_where_the_grasp_stopped():
         continue_travel(simulate(Finger(25, 45, 0.1, MU), 0.5, 0.3), 0.1)
 
 
-def test_event_clearance_has_the_sign_of_the_event(monkeypatch):
-    """Every solve reports a clearance (Eval.margin) that event location narrows on: it is
-    positive where no event is triggered and <= 0 where one is, in every case solved along
-    the grasps of a random sample (the engine's regula falsi relies on it). The numpy engine
-    alone: the compiled kernel does not call contact.evaluate (tests/test_kernel.py checks
-    that it gives the same margins)."""
-    import sys
+#: Run in a process with ``NUMBA_DISABLE_JIT=1`` (the engine as plain Python, so that its
+#: calls of the case solver can be watched): every solve of the grasps in ``argv[1]``
+#: (``.npy``, rows phi1, phi2, k_ratio, r, x_c), its case, ok, event and clearance, saved in
+#: ``argv[2]``.
+_WATCH_SOLVES = """
+import sys
+import numpy as np
+import grasplib.engine.travel as T
+from grasplib import simulate_batch
+seen = []
+real = T.evaluate
+def spy(case, p, y, A, q1, q2, fn, cfg):
+    ev = real(case, p, y, A, q1, q2, fn, cfg)
+    seen.append((case, ev[0], ev[10], ev[12]))
+    return ev
+T.evaluate = spy
+p1, p2, k, r, x = np.load(sys.argv[1])
+simulate_batch(p1, p2, k, 2.0, r, x)
+np.save(sys.argv[2], np.array(seen, dtype=float))
+"""
 
-    import grasplib.contact as C
 
-    monkeypatch.setattr(sys.modules["grasplib.simulate"]._Engine, "compiled", False)
-    seen = []
-    real = C.evaluate
-
-    def spy(case, p, y, aux, opts):
-        ev = real(case, p, y, aux, opts)
-        seen.append((case, ev.ok.copy(), ev.event.copy(), ev.margin.copy()))
-        return ev
-
-    monkeypatch.setattr(C, "evaluate", spy)
+def test_event_clearance_has_the_sign_of_the_event(tmp_path):
+    """Every solve reports a clearance (the case's ``margin``) that event location narrows
+    on: it is positive where no event is triggered and <= 0 where one is, in every case
+    solved along the grasps of a random sample (the engine's regula falsi relies on it).
+    The engine runs as plain Python in a subprocess, where its calls of the case solver
+    (grasplib.engine.cases.evaluate) can be watched."""
     rng = np.random.default_rng(7)
     n = 200
     fixed = np.array(CASES, dtype=float).T  # these visit the joint-2 vertex too
-    p1 = np.concatenate([rng.uniform(0, 90, n), fixed[0]])
-    p2 = np.concatenate([rng.uniform(0, 90, n), fixed[1]])
-    k = np.concatenate([rng.choice([0.1, 1.0, 10.0], n), fixed[2]])
-    r = np.concatenate([rng.choice([0.1, 0.5, 0.9], n), fixed[3]])
-    simulate_batch(p1, p2, k, MU, r, np.concatenate([rng.uniform(0.0, 1.5, n), fixed[4]]))
-    bad, cases = [], set()
-    for case, ok, event, margin in seen:
-        cases.add(case)
-        m = ok & np.isfinite(margin)
-        wrong = m & ((event != 0) != (margin <= 0.0)) & (np.abs(margin) > 1e-12)
-        if wrong.any():
-            bad.append((case, event[wrong][:5], margin[wrong][:5]))
-    assert cases >= {0, 1, 2, 3, 4}, cases
-    assert not bad, bad
+    grasps = np.stack([
+        np.concatenate([rng.uniform(0, 90, n), fixed[0]]),
+        np.concatenate([rng.uniform(0, 90, n), fixed[1]]),
+        np.concatenate([rng.choice([0.1, 1.0, 10.0], n), fixed[2]]),
+        np.concatenate([rng.choice([0.1, 0.5, 0.9], n), fixed[3]]),
+        np.concatenate([rng.uniform(0.0, 1.5, n), fixed[4]])])
+    np.save(tmp_path / "grasps.npy", grasps)
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONWARNINGS": "ignore"}
+    proc = subprocess.run([sys.executable, "-c", _WATCH_SOLVES, str(tmp_path / "grasps.npy"),
+                           str(tmp_path / "seen.npy")], env=env, capture_output=True,
+                          text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    case, ok, event, margin = np.load(tmp_path / "seen.npy").T
+    assert case.size > 4000  # about 4,200 accepted steps, and the trials between them
+    assert set(case.astype(int)) >= {0, 1, 2, 3, 4}, set(case)
+    m = (ok != 0) & np.isfinite(margin)
+    wrong = m & ((event != 0) != (margin <= 0.0)) & (np.abs(margin) > 1e-12)
+    assert not wrong.any(), list(zip(case[wrong][:5], event[wrong][:5], margin[wrong][:5],
+                                     strict=True))
 
 
 def test_general_shape_path_reproduces_the_circle():
     """Every case solver for a general shape (2-D link-2 Newton, tangents and ring points
     from the shape's primitives, normals from its parameter, the general first contact) run
-    on a circle gives the closed-form circle's outcomes and forces on a random sample."""
-    from grasplib.shapes import Circle
+    on a circle (an ellipse and a superellipse of exponent 2 with equal half-axes, which take
+    the general path) gives the closed-form circle's outcomes and forces on a random
+    sample."""
+    from grasplib.shapes import Ellipse, Superellipse
 
-    generic = type("GenericCircle", (Circle,), {})  # not the Circle: the general-shape path
     rng = np.random.default_rng(7)
     n = 2500
     args = (rng.uniform(0, 90, n), rng.uniform(0, 90, n), rng.choice([0.1, 1.0, 10.0], n), MU)
     r, x = rng.choice([0.1, 0.5, 0.9], n), rng.uniform(0, 1.8, n)
     closed = simulate_batch(*args, r, x)
-    general = simulate_batch(*args, generic(r), x)
-    assert np.array_equal(closed.outcome, general.outcome)
     fin = np.isfinite(closed.max_force)
-    np.testing.assert_array_equal(fin, np.isfinite(general.max_force))
-    np.testing.assert_allclose(general.max_force[fin], closed.max_force[fin], rtol=2e-3,
-                               atol=1e-9)
-    assert np.median(np.abs(general.max_force[fin] - closed.max_force[fin])) < 1e-8
+    for shape in (Ellipse(r, r), Superellipse(r, r, 2.0)):
+        general = simulate_batch(*args, shape, x)
+        assert np.array_equal(closed.outcome, general.outcome), shape
+        np.testing.assert_array_equal(fin, np.isfinite(general.max_force))
+        np.testing.assert_allclose(general.max_force[fin], closed.max_force[fin], rtol=2e-3,
+                                   atol=1e-9)
+        assert np.median(np.abs(general.max_force[fin] - closed.max_force[fin])) < 1e-8

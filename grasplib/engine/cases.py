@@ -54,7 +54,7 @@ from .objects import CIRCLE, normal_angle, param_of_normal, point, ring_angle, t
 
 __all__ = ["PARAM_ROWS", "CFG_FIELDS", "EVAL_FIELDS", "evaluate", "solve_tip_slide",
            "solve_tip_slide_from_rest", "tip_slide_state", "tip_slide_valid",
-           "link2_at_angle", "link2_normal_force", "shape_of"]
+           "link2_at_angle", "link2_normal_force", "shape_of", "two_point_state"]
 
 #: Rows of the parameter table: one column per grasp (``elbow`` +-1: the sign of the joint-2
 #: angle of a tip contact; ``y0`` the centre height at first contact; the object's shape
@@ -740,3 +740,80 @@ def evaluate(case, p, y, A, q1_last, q2_last, fn_last, cfg):
     if case == _J2:
         return _eval_joint2(p, y, u, sigma, cfg)
     return _eval_link1(p, y, u, sigma, cfg)
+
+
+# -- two contacts (the travel continued after two-point contact) -----------------------------
+
+@jit
+def _two_point_forces(p, cy, q1, a1, j2x, j2y, q2, s, sigma, on_link2):
+    """Normal forces of a two-point state: link 1 tangent at distance ``a1`` from the base;
+    link 2 tangent at ``s`` from joint 2 (``on_link2``) or its tip on the object (``s``
+    unused, the force along the object's normal there). Returns ``(q1, q2, fN1, fN2, ok)``."""
+    phi1, phi2, k1, k2, mu, _, xc, l, _, _ = _params(p)
+    th1 = q1 - phi1
+    if on_link2:
+        gamma = wrap(q2 - q1)
+        th2 = gamma - phi2
+        fN2 = -k2 * th2 / s
+        lever2 = fN2 * (l * np.cos(gamma) + s + mu * l * np.sin(gamma))
+        ok = (s <= l) and (s >= 0.0)
+    else:
+        tx, ty = j2x + l * np.cos(q2), j2y + l * np.sin(q2)
+        sh = shape_of(p)
+        nu = normal_of(sh, boundary_param(sh, tx, ty, xc, cy))
+        psi, rho = np.arctan2(ty, tx), np.hypot(tx, ty)
+        th2 = wrap(q2 - q1) - phi2
+        a2 = np.cos(q2 - nu) - sigma * mu * np.sin(q2 - nu)
+        fN2 = -k2 * th2 / (l * a2)
+        lever2 = rho * fN2 * (np.cos(psi - nu) - sigma * mu * np.sin(psi - nu))
+        ok = math.isfinite(q2)
+    fN1 = -(k1 * th1 + lever2) / a1
+    ok = ok and math.isfinite(fN1) and math.isfinite(fN2) and a1 <= l
+    return q1, q2, fN1, fN2, ok
+
+
+@jit
+def two_point_state(p, y, on_link2, q2_prev, sigma=1.0):
+    """Equilibrium with two contacts: link 1 and link 2 (``on_link2``) or the tip.
+
+    Used to continue the travel after two-point contact. Link 1 stays tangent to the object
+    (closed form on a circle, the shape's tangent otherwise); link 2 is tangent to it, or its
+    tip lies on it (the crossing nearest ``q2_prev``). The two normal forces follow from the
+    two torque balances, with kinetic friction at both contacts (along link 2 towards joint
+    2; at a sliding tip with slip direction ``sigma``). Returns ``(q1, q2, fN1, fN2, ok)``;
+    ``ok`` is False where the geometry has no solution (contact beyond a link's end, joint 2
+    inside the object).
+    """
+    _, _, _, _, _, r, xc, l, y0, _ = _params(p)
+    sh = shape_of(p)
+    cy = y0 - y
+    q2, s = _NAN, _NAN
+    c0, c1 = _NAN, _NAN
+    if sh[0] == CIRCLE:
+        rc = np.hypot(xc, cy)
+        q1 = np.arccos(r / rc) - np.arctan2(xc, cy)
+        a1 = np.sqrt(rc * rc - r * r)
+        j2x, j2y = l * np.cos(q1), l * np.sin(q1)
+        dx, dy = xc - j2x, cy - j2y
+        dist = np.hypot(dx, dy)
+        beta = np.arctan2(dy, dx)
+        if on_link2:
+            q2 = beta - np.arcsin(r / dist)
+            s = np.sqrt(dist * dist - r * r)
+        else:
+            half = np.arccos((l * l + dist * dist - r * r) / (2.0 * l * dist))
+            c0, c1 = beta - half, beta + half
+    else:  # the same geometry from the shape's tangents and ring points
+        q1, a1, _ = tangent_from(sh, 0.0, 0.0, xc, cy)
+        j2x, j2y = l * np.cos(q1), l * np.sin(q1)
+        if on_link2:
+            q2, s, _ = tangent_from(sh, j2x, j2y, xc, cy)
+        else:
+            c0 = ring_angle(sh, j2x, j2y, l, xc, cy, -1.0)
+            c1 = ring_angle(sh, j2x, j2y, l, xc, cy, 1.0)
+    if not on_link2:  # the tip on the object: the crossing nearest the last link 2
+        d0, d1 = abs(wrap(c0 - q2_prev)), abs(wrap(c1 - q2_prev))
+        # np.argmin over (d0, d1): the first NaN, else the first smallest
+        pick0 = (d0 != d0) or (d1 == d1 and d0 <= d1)
+        q2 = c0 if pick0 else c1
+    return _two_point_forces(p, cy, q1, a1, j2x, j2y, q2, s, sigma, on_link2)
