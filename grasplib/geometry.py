@@ -33,7 +33,8 @@ from ._checks import (
     valid_aspects,
 )
 from .codes import ContactKind, labels
-from .shapes import Circle, Shape
+from .engine.approach import map_first_contact
+from .shapes import Circle, Ellipse, Shape, Superellipse
 
 __all__ = [
     "Finger",
@@ -251,47 +252,31 @@ class Finger:
         return th1, th2, ok
 
 
-def _segment_candidates(ax, ay, q, xc, r, l):
+def _segment_candidates(ax, ay, q, xc, shape, l):
     """Highest centre heights at which the object on the line ``x = xc`` is tangent to the
     interior of the segment from ``A`` along angle ``q``; inner side (centre on the side of the
     inner normal) and outer side. Returns ``(y_inner, y_outer)``, ``-inf`` where not tangent
-    inside the segment.
+    inside the segment (the generic path of :func:`first_contact`, through the methods of any
+    :class:`~grasplib.shapes.Shape`; :func:`grasplib.engine.approach._segment_candidate` is
+    the compiled one).
 
-    ``r`` is a radius (a circle) or a :class:`~grasplib.shapes.Shape`. The object touches the
-    line from the inner side with its support point of outward normal angle ``q`` (the normal
-    points at the link) and from the outer side with that of ``q + pi``; the centre's signed
-    distance from the line is then ``+support(q)`` or ``-support(q + pi)``, and the touching
-    point (for a circle: the foot of the centre) must lie within the segment."""
+    The object touches the line from the inner side with its support point of outward normal
+    angle ``q`` (the normal points at the link) and from the outer side with that of
+    ``q + pi``; the centre's signed distance from the line is then ``+support(q)`` or
+    ``-support(q + pi)``, and the touching point must lie within the segment."""
     c, s = np.cos(q), np.sin(q)
     out = []
     for side in (1.0, -1.0):
-        if isinstance(r, Shape):
-            nu = q if side > 0 else q + np.pi
-            h = r.support(nu)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                y = ay + (side * h + (xc - ax) * s) / c
-            px, py = r.point(r.param_of_normal(nu), xc, y)
-            with np.errstate(invalid="ignore"):
-                foot = (px - ax) * c + (py - ay) * s
-        else:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                y = ay + (side * r + (xc - ax) * s) / c
-            foot = (xc - ax) * c + (y - ay) * s
+        nu = q if side > 0 else q + np.pi
+        h = shape.support(nu)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            y = ay + (side * h + (xc - ax) * s) / c
+        px, py = shape.point(shape.param_of_normal(nu), xc, y)
+        with np.errstate(invalid="ignore"):
+            foot = (px - ax) * c + (py - ay) * s
         valid = (np.abs(c) > 1e-12) & (foot >= 0.0) & (foot <= l) & np.isfinite(y)
         out.append(np.where(valid, y, -np.inf))
     return out
-
-
-def _vertex_candidate(px, py, xc, r):
-    """Centre height at which the object descending along ``x = xc`` touches the point ``P``
-    (``-inf`` where it passes beside it); ``r`` a radius or a shape."""
-    if isinstance(r, Shape):
-        with np.errstate(invalid="ignore"):
-            return r.drop_height(px, py, xc)
-    dx = xc - px
-    with np.errstate(invalid="ignore"):
-        y = py + np.sqrt(r * r - dx * dx)
-    return np.where(np.abs(dx) <= r, y, -np.inf)
 
 
 def _presses_inner_face(shape, q, vx, vy, xc, y0):
@@ -306,6 +291,38 @@ def _presses_inner_face(shape, q, vx, vy, xc, y0):
     ex1, ey1 = shape.point(shape.param_of_normal(q + 0.5 * np.pi), xc, y0)
     with np.errstate(invalid="ignore"):
         return (ex1 - ex0) * (vy - ey0) - (ey1 - ey0) * (vx - ex0) < 0.0
+
+
+def _first_contact_generic(phi1, phi2, shape, xc, l, below):
+    """:func:`first_contact` for a :class:`~grasplib.shapes.Shape` of another class, through
+    its methods (the algorithm of :func:`grasplib.engine.approach.first_contact`, over
+    arrays)."""
+    probe = shape.support(np.zeros(()))
+    phi1, phi2, xc, below, _ = np.broadcast_arrays(
+        *(np.asarray(a, dtype=float) for a in (phi1, phi2, xc, below, probe))
+    )
+    q1, q2 = phi1, phi1 + phi2
+    j2x, j2y, tx, ty = forward_kinematics(q1, q2, l)
+    zero = np.zeros_like(q1)
+    l1_in, l1_out = _segment_candidates(zero, zero, q1, xc, shape, l)
+    l2_in, l2_out = _segment_candidates(j2x, j2y, q2, xc, shape, l)
+    with np.errstate(invalid="ignore"):
+        v_tip, v_j2, v_o = (shape.drop_height(px, py, xc)
+                            for px, py in ((tx, ty), (j2x, j2y), (zero, zero)))
+    # order matters only for exact ties: interior tangency first
+    cands = np.stack(np.broadcast_arrays(l1_in, v_tip, l2_in, v_j2, l1_out, l2_out, v_o))
+    cands = np.where(cands <= below + 1e-12, cands, -np.inf)
+    which = np.argmax(cands, axis=0)
+    y0 = np.take_along_axis(cands, which[None], axis=0)[0]
+    kind = np.array([K_LINK1, K_TIP, K_LINK2, K_JOINT2, K_OUTSIDE, K_OUTSIDE, K_OUTSIDE])[which]
+    # a tip or elbow contact is graspable only with the object pressing the links' inner faces
+    tip_out = ~_presses_inner_face(shape, q2, tx, ty, xc, y0)
+    j2_out = ~(_presses_inner_face(shape, q1, j2x, j2y, xc, y0)
+               & _presses_inner_face(shape, q2, j2x, j2y, xc, y0))
+    kind = np.where((kind == K_TIP) & tip_out, K_OUTSIDE, kind)
+    kind = np.where((kind == K_JOINT2) & j2_out, K_OUTSIDE, kind)
+    kind = np.where(np.isfinite(y0), kind, K_NONE)
+    return y0, kind
 
 
 def first_contact(phi1, phi2, r, xc, l=1.0, below=np.inf):
@@ -347,44 +364,21 @@ def first_contact(phi1, phi2, r, xc, l=1.0, below=np.inf):
     shapes the normal, not the centre, decides: a flat object lying on top of the tip can have
     its centre on the inner side of link 2's line, a tall one pressing the tip sideways on the
     outer side.
+
+    A radius, a :class:`~grasplib.shapes.Circle`, :class:`~grasplib.shapes.Ellipse` or
+    :class:`~grasplib.shapes.Superellipse` goes through the compiled
+    :func:`grasplib.engine.approach.first_contact`, element by element; a shape of another
+    class (a subclass included) through its own methods, with the same algorithm over arrays.
     """
-    if type(r) is Circle:  # a circle is its radius (a subclass takes the general path)
-        r = r.r
-    shape = r if isinstance(r, Shape) else None
-    if shape is None:
-        phi1, phi2, r, xc, below = np.broadcast_arrays(
-            *(np.asarray(a, dtype=float) for a in (phi1, phi2, r, xc, below))
-        )
-    else:
-        probe = shape.support(np.zeros(()))
-        phi1, phi2, xc, below, _ = np.broadcast_arrays(
-            *(np.asarray(a, dtype=float) for a in (phi1, phi2, xc, below, probe))
-        )
-    q1, q2 = phi1, phi1 + phi2
-    j2x, j2y, tx, ty = forward_kinematics(q1, q2, l)
-    zero = np.zeros_like(q1)
-    l1_in, l1_out = _segment_candidates(zero, zero, q1, xc, r, l)
-    l2_in, l2_out = _segment_candidates(j2x, j2y, q2, xc, r, l)
-    v_tip = _vertex_candidate(tx, ty, xc, r)
-    v_j2 = _vertex_candidate(j2x, j2y, xc, r)
-    v_o = _vertex_candidate(zero, zero, xc, r)
-    # order matters only for exact ties: interior tangency first
-    cands = np.stack(np.broadcast_arrays(l1_in, v_tip, l2_in, v_j2, l1_out, l2_out, v_o))
-    cands = np.where(cands <= below + 1e-12, cands, -np.inf)
-    which = np.argmax(cands, axis=0)
-    y0 = np.take_along_axis(cands, which[None], axis=0)[0]
-    kind = np.array([K_LINK1, K_TIP, K_LINK2, K_JOINT2, K_OUTSIDE, K_OUTSIDE, K_OUTSIDE])[which]
-    # a tip or elbow contact is graspable only with the object pressing the links' inner faces
-    if shape is None:  # the circle: the centre on the inner side of the link's line
-        n2_side = -(xc - j2x) * np.sin(q2) + (y0 - j2y) * np.cos(q2)
-        n1_side = -xc * np.sin(q1) + y0 * np.cos(q1)
-        tip_out = n2_side <= 0.0
-        j2_out = (n1_side <= 0.0) | (n2_side <= 0.0)
-    else:
-        tip_out = ~_presses_inner_face(shape, q2, tx, ty, xc, y0)
-        j2_out = ~(_presses_inner_face(shape, q1, j2x, j2y, xc, y0)
-                   & _presses_inner_face(shape, q2, j2x, j2y, xc, y0))
-    kind = np.where((kind == K_TIP) & tip_out, K_OUTSIDE, kind)
-    kind = np.where((kind == K_JOINT2) & j2_out, K_OUTSIDE, kind)
-    kind = np.where(np.isfinite(y0), kind, K_NONE)
-    return y0, kind
+    if isinstance(r, Shape) and type(r) not in (Circle, Ellipse, Superellipse):
+        return _first_contact_generic(phi1, phi2, r, xc, l, below)
+    sh = r._sh() if isinstance(r, Shape) else (0.0, r, r, 2.0)
+    args = (phi1, phi2, *sh, xc, l, below)
+    shp = np.broadcast_shapes(*(np.shape(v) for v in args))
+    z = np.empty((len(args), *shp))
+    for i, v in enumerate(args):
+        z[i] = v
+    n = math.prod(shp)
+    y0, kind = np.empty(n), np.empty(n, dtype=np.int64)
+    map_first_contact(z.reshape(len(args), n), y0, kind)
+    return y0.reshape(shp)[()], kind.reshape(shp)

@@ -3,8 +3,8 @@
 Every shape here is smooth, convex and mirror-symmetric about the vertical line through its
 centre ``C``, so that the other (mirrored, not simulated) finger meets it as the simulated
 finger does. A shape knows nothing of fingers: it offers the geometric primitives the contact
-equations of :mod:`grasplib.contact` are built from, vectorised over arrays that broadcast
-with its own parameter arrays (one shape per grasp in a batch).
+equations are built from, over arrays that broadcast with its own parameter arrays (one shape
+per grasp in a batch).
 
 Conventions (those of :mod:`grasplib.geometry`)
 -----------------------------------------------
@@ -24,17 +24,30 @@ Conventions (those of :mod:`grasplib.geometry`)
 
 Shapes: :class:`Circle` (closed forms), :class:`Ellipse` (closed forms except the ring
 intersection and the Euclidean distance) and :class:`Superellipse` (iterative tangent, ring
-and distance). The iterations are vectorised with a fixed maximum number of steps (bracketed
-Ridders root finding, golden-section minimisation); none loops over the elements in Python.
+and distance). Their primitives have one implementation, the compiled scalar functions of
+:mod:`grasplib.engine.objects` (where the formulas and iterations are documented: bracketed
+Ridders root finding, golden-section minimisation, safeguarded Newton solves with a fixed
+maximum number of steps); the methods here map them over the broadcast arguments in a
+compiled loop. Other subclasses of :class:`Shape` (the interface) may implement the
+primitives in any way; :func:`grasplib.geometry.first_contact` accepts them too.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ._checks import broadcast_named, check_array_range, check_real_array
+from .engine import objects as _obj
+from .engine.objects import (  # noqa: F401 - the iterations' constants, named here as before
+    DISTANCE_SAMPLES,
+    GOLDEN_ITERATIONS,
+    RING_SAMPLES,
+    ROOT_ITERATIONS,
+    TANGENT_ITERATIONS,
+)
 
 __all__ = ["Shape", "Circle", "Ellipse", "Superellipse", "as_shape", "ShapeFamily", "FAMILIES"]
 
@@ -152,6 +165,7 @@ class Shape:
         return np.where(np.abs(dx) <= self.half_width, y, -np.inf)
 
 
+
 def _positive_array(name, value):
     a = check_real_array(name, value)
     if np.any(~(a > 0.0)) or np.any(~np.isfinite(a)):
@@ -159,8 +173,100 @@ def _positive_array(name, value):
     return a if a.ndim else float(a)
 
 
+#: argument types that take the scalar path of :meth:`_Compiled._map` (the first compile to
+#: the same machine code; integers are converted)
+_FLOATS = frozenset((float, np.float64))
+_SCALARS = _FLOATS | {int}
+
+
+class _Compiled(Shape):
+    """A shape whose primitives are the compiled functions of :mod:`grasplib.engine.objects`
+    (subclasses give :meth:`_sh`, their ``(kind, a, b, n)``)."""
+
+    def _sh(self):
+        """``(kind, a, b, n)``: the shape tuple of :mod:`grasplib.engine.objects` (floats or
+        arrays)."""
+        raise NotImplementedError
+
+    def _map(self, scalar, loop, *args):
+        """``scalar`` (a function of :mod:`grasplib.engine.objects`) for every element of the
+        broadcast of ``args`` and the shape's parameters: called directly where all are
+        scalars, else by ``loop`` (its ``map_*`` loop) over the flattened broadcast. Returns
+        the result (a tuple for several), scalars for scalars and arrays of the broadcast
+        shape otherwise."""
+        sh = self._sh()
+        if _FLOATS.issuperset(map(type, sh)):
+            types = set(map(type, args))
+            if types <= _SCALARS:
+                out = scalar(sh, *(args if types <= _FLOATS else map(float, args)))
+                return tuple(map(np.float64, out)) if type(out) is tuple else np.float64(out)
+        shp = np.broadcast_shapes(*(np.shape(v) for v in sh), *(np.shape(v) for v in args))
+        rows = len(sh) + len(args)
+        z = np.empty((rows, *shp))
+        for i, v in enumerate((*sh, *args)):
+            z[i] = v
+        out = loop(z.reshape(rows, math.prod(shp)))
+        if len(out) == 1:
+            return out[0].reshape(shp)[()]
+        return tuple(o.reshape(shp)[()] for o in out)
+
+    # every primitive: the compiled function of the same name (see the Shape docstrings)
+    def point(self, t, cx=0.0, cy=0.0):
+        """:func:`grasplib.engine.objects.point`."""
+        return self._map(_obj.point, _obj.map_point, t, cx, cy)
+
+    def tangent(self, t):
+        """:func:`grasplib.engine.objects.tangent`."""
+        return self._map(_obj.tangent, _obj.map_tangent, t)
+
+    def normal_angle(self, t):
+        """:func:`grasplib.engine.objects.normal_angle`."""
+        return self._map(_obj.normal_angle, _obj.map_normal_angle, t)
+
+    def param_of_normal(self, nu):
+        """:func:`grasplib.engine.objects.param_of_normal`."""
+        return self._map(_obj.param_of_normal, _obj.map_param_of_normal, nu)
+
+    def param_of_point(self, px, py, cx=0.0, cy=0.0):
+        """:func:`grasplib.engine.objects.param_of_point`."""
+        return self._map(_obj.param_of_point, _obj.map_param_of_point, px, py, cx, cy)
+
+    def support(self, nu):
+        """:func:`grasplib.engine.objects.support`."""
+        return self._map(_obj.support, _obj.map_support, nu)
+
+    def gauge(self, px, py, cx=0.0, cy=0.0):
+        """:func:`grasplib.engine.objects.gauge`."""
+        return self._map(_obj.gauge, _obj.map_gauge, px, py, cx, cy)
+
+    def distance(self, px, py, cx=0.0, cy=0.0):
+        """:func:`grasplib.engine.objects.distance` (the ellipse's by Eberly's method, the
+        superellipse's sampled and refined by Newton's method)."""
+        return self._map(_obj.distance, _obj.map_distance, px, py, cx, cy)
+
+    def lower_boundary(self, x):
+        """:func:`grasplib.engine.objects.lower_boundary`."""
+        return self._map(_obj.lower_boundary, _obj.map_lower_boundary, x)
+
+    def drop_height(self, px, py, cx):
+        """:func:`grasplib.engine.objects.drop_height` (for the ellipse and the
+        superellipse NaN where an argument is NaN)."""
+        return self._map(_obj.drop_height, _obj.map_drop_height, px, py, cx)
+
+    def tangent_from(self, jx, jy, cx, cy):
+        """:func:`grasplib.engine.objects.tangent_from` (the superellipse's by a safeguarded
+        Newton solve of the support condition)."""
+        return self._map(_obj.tangent_from, _obj.map_tangent_from, jx, jy, cx, cy)
+
+    def ring_angle(self, ox, oy, radius, cx, cy, branch):
+        """:func:`grasplib.engine.objects.ring_angle` (the ellipse's and the superellipse's
+        by a sampled search of the boundary, refined by Ridders' method)."""
+        return self._map(_obj.ring_angle, _obj.map_ring_angle, ox, oy, radius, cx, cy,
+                         branch)
+
+
 @dataclass(frozen=True)
-class Circle(Shape):
+class Circle(_Compiled):
     """The paper's object: a circle of radius ``r``. Its parameter is the contact angle,
     ``P = C + r (sin t, -cos t)``, and every primitive is a closed form (the formulas the
     contact cases used before shapes existed, operation for operation)."""
@@ -191,143 +297,14 @@ class Circle(Shape):
     def half_height(self):
         return self.r
 
-    def point(self, t, cx=0.0, cy=0.0):
-        return cx + self.r * np.sin(t), cy - self.r * np.cos(t)
-
-    def tangent(self, t):
-        return self.r * np.cos(t), self.r * np.sin(t)
-
-    def normal_angle(self, t):
-        return np.asarray(t, dtype=float)
-
-    def param_of_normal(self, nu):
-        return np.asarray(nu, dtype=float)
-
-    def param_of_point(self, px, py, cx=0.0, cy=0.0):
-        return np.arctan2(px - cx, cy - py)
-
-    def support(self, nu):
-        return np.broadcast_to(self.r, np.shape(nu)) if np.ndim(nu) else self.r
-
-    def gauge(self, px, py, cx=0.0, cy=0.0):
-        return np.hypot(px - cx, py - cy) / self.r
-
-    def distance(self, px, py, cx=0.0, cy=0.0):
-        return np.hypot(px - cx, py - cy) - self.r
-
-    def lower_boundary(self, x):
-        with np.errstate(invalid="ignore"):
-            return -np.sqrt(self.r * self.r - x * x)
-
-    def drop_height(self, px, py, cx):
-        dx = cx - px
-        with np.errstate(invalid="ignore"):
-            y = py + np.sqrt(self.r * self.r - dx * dx)
-        return np.where(np.abs(dx) <= self.r, y, -np.inf)
-
-    def tangent_from(self, jx, jy, cx, cy):
-        dx, dy = cx - jx, cy - jy
-        dist = np.hypot(dx, dy)
-        with np.errstate(invalid="ignore"):
-            q = np.arctan2(dy, dx) - np.arcsin(self.r / dist)
-            s = np.sqrt(dist * dist - self.r * self.r)
-        return q, s, q  # the tangent point's contact angle is the line's angle
-
-    def ring_angle(self, ox, oy, radius, cx, cy, branch):
-        dx, dy = cx - ox, cy - oy
-        rc = np.hypot(dx, dy)
-        m = (rc * rc + radius * radius - self.r * self.r) / (2.0 * radius * rc)
-        with np.errstate(invalid="ignore"):
-            return np.arctan2(dy, dx) + branch * np.arccos(m)
+    def _sh(self):
+        return (_obj.CIRCLE, self.r, self.r, 2.0)
 
 
 # -- helpers of the non-circular shapes -------------------------------------------------------
-_TWO_PI = 2.0 * np.pi
-_INV_PHI = 0.5 * (np.sqrt(5.0) - 1.0)
-
 #: Limits of the shape parameters (anything outside is refused with a message).
 ASPECT_RANGE = (0.2, 5.0)   # b / a
 EXPONENT_RANGE = (2.0, 10.0)  # superellipse exponent n
-
-#: Maximum iterations of the bracketed root finder (Ridders; each at least halves the bracket
-#: and converges quadratically near a simple root, so a few are used in practice).
-ROOT_ITERATIONS = 60
-#: Samples of the whole boundary searched for the ring crossings (:meth:`ring_angle`).
-RING_SAMPLES = 64
-#: Samples of a quarter of the boundary searched for the nearest point (superellipse).
-DISTANCE_SAMPLES = 32
-#: Golden-section steps refining a sampled minimum (each shrinks the bracket by 0.618).
-GOLDEN_ITERATIONS = 70
-
-
-def _near(angle, ref):
-    """``angle`` plus the multiple of ``2 pi`` that brings it nearest to ``ref``."""
-    return angle + _TWO_PI * np.round((ref - angle) / _TWO_PI)
-
-
-def _wrap(angle):
-    """``angle`` reduced to ``[-pi, pi)``."""
-    return (angle + np.pi) % _TWO_PI - np.pi
-
-
-def _ridders(f, a, b, fa, fb, atol=0.0, rtol=4e-16, iterations=ROOT_ITERATIONS):
-    """Root of ``f`` between the ends ``a`` and ``b`` (any order; ``fa * fb <= 0``).
-
-    Vectorised Ridders' method: every step evaluates ``f`` at the midpoint and at an
-    exponential interpolation inside the bracket and keeps a sign change, so the bracket at
-    least halves; near a simple root the estimates converge quadratically. An element stops
-    (and is frozen) when two successive estimates, or its bracket ends, are within
-    ``atol + rtol (|a| + |b|)``, when ``f`` vanishes, or when it holds NaN; the loop stops
-    when every element has. Returns the estimate or bracket end with the smallest ``|f|``.
-    """
-    with np.errstate(all="ignore"):
-        x_best, f_best = np.where(np.abs(fa) <= np.abs(fb), a, b), np.minimum(np.abs(fa),
-                                                                              np.abs(fb))
-        x_prev = np.full(np.shape(x_best), np.nan)
-        done = np.isnan(x_best) | (f_best == 0.0)
-        for _ in range(iterations):
-            if np.all(done):
-                break
-            m = 0.5 * (a + b)
-            fm = f(m)
-            root = np.sqrt(fm * fm - fa * fb)
-            x = m + np.where(root > 0.0, (m - a) * np.sign(fa - fb) * fm / root, 0.0)
-            fx = f(x)
-            between = np.sign(fm) != np.sign(fx)          # root between m and x
-            low = ~between & (np.sign(fa) != np.sign(fx))  # between a and x, else x and b
-            na, nfa = np.where(between, m, np.where(low, a, x)), np.where(
-                between, fm, np.where(low, fa, fx))
-            nb, nfb = np.where(between | low, x, b), np.where(between | low, fx, fb)
-            keep = done
-            a, fa = np.where(keep, a, na), np.where(keep, fa, nfa)
-            b, fb = np.where(keep, b, nb), np.where(keep, fb, nfb)
-            better = ~keep & (np.abs(fx) <= f_best)
-            x_best, f_best = np.where(better, x, x_best), np.where(better, np.abs(fx), f_best)
-            tol = atol + rtol * (np.abs(a) + np.abs(b))
-            done = (keep | (np.abs(x - x_prev) <= tol) | (np.abs(b - a) <= tol) | (fx == 0.0)
-                    | np.isnan(x))
-            x_prev = np.where(keep, x_prev, x)
-        ends = np.where(np.abs(fa) <= np.abs(fb), a, b)
-        return np.where(f_best <= np.minimum(np.abs(fa), np.abs(fb)), x_best, ends)
-
-
-def _golden_min(f, lo, hi, iterations=GOLDEN_ITERATIONS):
-    """A local minimum of ``f`` in ``[lo, hi]`` by vectorised golden-section search.
-
-    Returns ``(x, f(x))``, the best point found (never worse than the first two probes).
-    """
-    with np.errstate(all="ignore"):
-        x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
-        f1, f2 = f(x1), f(x2)
-        for _ in range(iterations):
-            left = f1 <= f2  # the minimum is in [lo, x2]
-            lo, hi = np.where(left, lo, x1), np.where(left, x2, hi)
-            xn = np.where(left, hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo))
-            fn = f(xn)
-            x1, f1, x2, f2 = (np.where(left, xn, x2), np.where(left, fn, f2),
-                              np.where(left, x1, xn), np.where(left, f1, fn))
-        best = f1 <= f2
-        return np.where(best, x1, x2), np.where(best, f1, f2)
 
 
 def _param_array(name, value):
@@ -359,9 +336,12 @@ def _superellipse_k(n):
     return gamma(1.0 + 1.0 / n) ** 2 / gamma(1.0 + 2.0 / n)
 
 
-class _Oval(Shape):
+
+class _Oval(_Compiled):
     """What the ellipse and the superellipse share: half-axes ``a`` (horizontal) and ``b``
-    (vertical), the scaled polar parameter and the sampled ring search."""
+    (vertical), the scaled polar parameter (:meth:`param_of_point` is ``arctan2((px - cx) /
+    a, -(py - cy) / b)``, both arguments multiplied by ``a b``) and the sampled ring search
+    (:func:`grasplib.engine.objects.ring_angle`)."""
 
     a: float | np.ndarray
     b: float | np.ndarray
@@ -375,119 +355,6 @@ class _Oval(Shape):
     def half_height(self):
         """The vertical half-axis ``b``."""
         return self.b
-
-    def param_of_point(self, px, py, cx=0.0, cy=0.0):
-        """``arctan2((px - cx) / a, -(py - cy) / b)`` (both arguments multiplied by ``a b``)."""
-        return np.arctan2(self.b * (px - cx), self.a * (cy - py))
-
-    def drop_height(self, px, py, cx):
-        """As :meth:`Shape.drop_height`, and NaN where an argument is NaN."""
-        dx = px - cx
-        y = py - self.lower_boundary(dx)
-        out = np.where(np.abs(dx) <= self.half_width, y, -np.inf)
-        return np.where(np.isnan(dx + py + self.b), np.nan, out)
-
-    # -- batch plumbing ------------------------------------------------------------------
-    def _flatten(self, *args):
-        """``(shape, flat_shape, flat_args)``: every argument and parameter broadcast to one
-        array shape and flattened (the iterative methods work on flat batches)."""
-        arrays = [np.asarray(x, dtype=float) for x in args]
-        shp = np.broadcast_shapes(*(x.shape for x in arrays),
-                                  *(np.shape(v) for _, v in self._params()))
-        flat = [np.broadcast_to(x, shp).ravel() for x in arrays]
-        return shp, self.broadcast(shp), flat
-
-    def _column(self):
-        """The (flat) batch with its parameters as columns, to broadcast against samples."""
-        return type(self)(**{k: np.asarray(v)[:, None] for k, v in self._params()})
-
-    @staticmethod
-    def _unflatten(out, shp):
-        out = out.reshape(shp)
-        return out[()] if out.ndim == 0 else out
-
-    def _sample_points(self, tk, cx=0.0, cy=0.0):
-        """Boundary points of the (flat) batch at the sample parameters ``tk`` (a row), as
-        arrays of shape ``(batch, samples)``; ``cx``, ``cy`` are scalars or per-element."""
-        return self._column().point(tk[None, :], np.asarray(cx)[..., None],
-                                    np.asarray(cy)[..., None])
-
-    def _nan_in(self, *flat):
-        bad = np.zeros(flat[0].shape, dtype=bool)
-        for x in (*flat, *(v for _, v in self._params())):
-            bad |= np.isnan(x)
-        return bad
-
-    # -- the ring ------------------------------------------------------------------------
-    def ring_angle(self, ox, oy, radius, cx, cy, branch):
-        """Boundary points at distance ``radius`` from ``O``, as their angle about ``O``.
-
-        The crossings are found by sampling ``|P(t) - O| - radius`` at
-        :data:`RING_SAMPLES` parameters, refining every sign change (Ridders) and every
-        sampled near-zero minimum or maximum (golden section, for two crossings closer than
-        the sample spacing), so up to four crossings are found. ``branch = +1`` returns the
-        most counter-clockwise crossing as seen from ``O``, ``-1`` the most clockwise one,
-        angles measured from the direction ``O -> C`` in ``[-pi, pi)``; where the ring
-        crosses the boundary twice (always for the circle) these are the crossing
-        counter-clockwise of the other, and the other, as in :meth:`Circle.ring_angle`. For
-        a ring about an ``O`` outside the shape they are the points a radius turning
-        clockwise (``+1``) or counter-clockwise (``-1``) about ``O`` meets first. Returns
-        ``arctan2(cy - oy, cx - ox) + psi``, so the values are in ``(-2 pi, 2 pi)`` like the
-        circle's. NaN where the ring misses the boundary.
-        """
-        shp, fs, (ox, oy, rr, cx, cy, br) = self._flatten(ox, oy, radius, cx, cy, branch)
-        base = np.arctan2(cy - oy, cx - ox)
-        h = _TWO_PI / RING_SAMPLES
-        tk = -np.pi + h * np.arange(RING_SAMPLES)
-
-        def residual(idx):
-            sub, x0, y0, r0, xc, yc = fs.take(idx), ox[idx], oy[idx], rr[idx], cx[idx], cy[idx]
-
-            def f(t):
-                px, py = sub.point(t, xc, yc)
-                return np.hypot(px - x0, py - y0) - r0
-            return f
-
-        with np.errstate(all="ignore"):
-            px, py = fs._sample_points(tk, cx, cy)
-            fk = np.hypot(px - ox[:, None], py - oy[:, None]) - rr[:, None]
-            f_next, f_prev = np.roll(fk, -1, axis=1), np.roll(fk, 1, axis=1)
-            # sign changes between neighbouring samples
-            ie, ke = np.nonzero((fk > 0.0) != (f_next > 0.0))
-            los, his, flos, fhis, elems = ([tk[ke]], [tk[ke] + h], [fk[ie, ke]],
-                                           [f_next[ie, ke]], [ie])
-            # a sampled minimum above zero (maximum below) that may hide two crossings
-            spread = np.abs(f_prev - fk) + np.abs(f_next - fk)
-            for sgn in (1.0, -1.0):
-                g = sgn * fk
-                dip = ((g > 0.0) & (g <= sgn * f_prev) & (g <= sgn * f_next) & (g <= spread))
-                i, k = np.nonzero(dip)
-                if i.size == 0:
-                    continue
-                f = residual(i)
-                tm, gm = _golden_min(lambda t, f=f, sgn=sgn: sgn * f(t), tk[k] - h, tk[k] + h,
-                                     iterations=40)
-                cut = gm <= 0.0
-                i, k, tm, fm = i[cut], k[cut], tm[cut], sgn * gm[cut]
-                los += [tk[k] - h, tm]
-                his += [tm, tk[k] + h]
-                flos += [f_prev[i, k], fm]
-                fhis += [fm, f_next[i, k]]
-                elems += [i, i]
-            elem = np.concatenate(elems)
-            lo, hi = np.concatenate(los), np.concatenate(his)
-            t = _ridders(residual(elem), lo, hi, np.concatenate(flos), np.concatenate(fhis),
-                         atol=1e-15)
-            qx, qy = fs.take(elem).point(t, cx[elem], cy[elem])
-            psi = _wrap(np.arctan2(qy - oy[elem], qx - ox[elem]) - base[elem])
-            hi_psi = np.full(base.shape, -np.inf)
-            lo_psi = np.full(base.shape, np.inf)
-            np.maximum.at(hi_psi, elem, psi)
-            np.minimum.at(lo_psi, elem, psi)
-            psi = np.where(br > 0, hi_psi, lo_psi)
-            out = np.where(np.isfinite(psi), base + psi, np.nan)
-        out = np.where(fs._nan_in(ox, oy, rr, cx, cy, br), np.nan, out)
-        return self._unflatten(out, shp)
 
 
 @dataclass(frozen=True)
@@ -510,8 +377,9 @@ class Ellipse(_Oval):
     (each continued from its argument, see the module docstring) and the support is
     ``sqrt(a^2 sin^2 nu + b^2 cos^2 nu)``. The tangent from a point is the circle's after
     the scaling (tangency and the side of a line are affine invariants); the ring crossings
-    are searched for numerically (:meth:`_Oval.ring_angle`) and the distance is Eberly's
-    (robust root of a monotone function of one variable, here by Ridders' method).
+    are searched for numerically and the distance is Eberly's (robust root of a monotone
+    function of one variable, here by Ridders' method; see
+    :func:`grasplib.engine.objects.ring_angle` and :func:`~grasplib.engine.objects.distance`).
     ``Ellipse(r, r)`` is :class:`Circle` ``(r)`` to round-off.
     """
 
@@ -547,93 +415,15 @@ class Ellipse(_Oval):
         """Area ``pi a b`` (length squared)."""
         return np.pi * self.a * self.b
 
-    def point(self, t, cx=0.0, cy=0.0):
-        return cx + self.a * np.sin(t), cy - self.b * np.cos(t)
-
-    def tangent(self, t):
-        return self.a * np.cos(t), self.b * np.sin(t)
-
-    def normal_angle(self, t):
-        return _near(np.arctan2(self.b * np.sin(t), self.a * np.cos(t)), t)
-
-    def param_of_normal(self, nu):
-        return _near(np.arctan2(self.a * np.sin(nu), self.b * np.cos(nu)), nu)
-
-    def support(self, nu):
-        return np.hypot(self.a * np.sin(nu), self.b * np.cos(nu))
+    def _sh(self):
+        return (_obj.ELLIPSE, self.a, self.b, 2.0)
 
     def curvature_radius(self, t):
         """Radius of curvature at parameter ``t`` (length):
-        ``(a^2 cos^2 t + b^2 sin^2 t)^(3/2) / (a b)``."""
-        return np.hypot(self.a * np.cos(t), self.b * np.sin(t)) ** 3 / (self.a * self.b)
+        ``(a^2 cos^2 t + b^2 sin^2 t)^(3/2) / (a b)``
+        (:func:`grasplib.engine.objects.curvature_radius`)."""
+        return self._map(_obj.curvature_radius, _obj.map_curvature_radius, t)
 
-    def gauge(self, px, py, cx=0.0, cy=0.0):
-        return np.hypot((px - cx) / self.a, (py - cy) / self.b)
-
-    def lower_boundary(self, x):
-        u = x / self.a
-        with np.errstate(invalid="ignore"):
-            return -self.b * np.sqrt((1.0 - u) * (1.0 + u))
-
-    def tangent_from(self, jx, jy, cx, cy):
-        """The circle's closed form in the frame scaled by ``1/a``, ``1/b``: the tangency
-        parameter is the scaled line's angle; the line's angle is the normal angle there and
-        the distance is ``sqrt(d'^2 - 1) hypot(a cos t, b sin t)``, ``d'`` the scaled
-        distance ``|J - C|``."""
-        dx, dy = (cx - jx) / self.a, (cy - jy) / self.b
-        dist = np.hypot(dx, dy)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            t = np.arctan2(dy, dx) - np.arcsin(1.0 / dist)
-            s = np.sqrt(dist * dist - 1.0) * np.hypot(self.a * np.cos(t), self.b * np.sin(t))
-        return self.normal_angle(t), s, t
-
-    def distance(self, px, py, cx=0.0, cy=0.0):
-        """Signed Euclidean distance by Eberly's method ("Distance from a point to an
-        ellipse", Geometric Tools, 2013): in the quadrant of ``P`` with the major axis
-        first, the foot is ``x_i = y_i / (1 + s / e_i^2)`` with ``s`` the root of a
-        decreasing convex function in a known bracket (found here by Ridders' method, in
-        the variable ``u = 1 + s / e_1^2`` so that the small ``u`` of points near the major
-        axis keep their relative precision); points on an axis are closed forms."""
-        shp, fs, (px, py, cx, cy) = self._flatten(px, py, cx, cy)
-        a, b = fs.a, fs.b
-        wide = a >= b
-        e0, e1 = np.where(wide, a, b), np.where(wide, b, a)
-        dx, dy = np.abs(px - cx), np.abs(py - cy)
-        y0, y1 = np.where(wide, dx, dy), np.where(wide, dy, dx)
-        with np.errstate(all="ignore"):
-            z0, z1 = y0 / e0, y1 / e1
-            g = z0 * z0 + z1 * z1 - 1.0
-            r0 = (e0 / e1) ** 2
-            n0 = r0 * z0
-
-            def f(u):
-                return (n0 / (u + (r0 - 1.0))) ** 2 + (z1 / u) ** 2 - 1.0
-
-            u_lo = z1
-            u_hi = np.where(g < 0.0, 1.0, np.hypot(n0, z1))
-            u = _ridders(f, u_lo, u_hi, np.maximum(f(u_lo), 0.0), np.minimum(f(u_hi), 0.0))
-            x0, x1 = r0 * y0 / (u + (r0 - 1.0)), y1 / u
-            d_gen = np.hypot(x0 - y0, x1 - y1)
-            # on the major axis: the foot leaves the axis inside the evolute
-            numer, denom = e0 * y0, e0 * e0 - e1 * e1
-            xde = numer / denom
-            d_major = np.where(numer < denom,
-                               np.hypot(e0 * xde - y0, e1 * np.sqrt(1.0 - xde * xde)),
-                               np.abs(y0 - e0))
-            d = np.where(y1 > 0.0, np.where(y0 > 0.0, d_gen, np.abs(y1 - e1)), d_major)
-            d = np.where(g < 0.0, -d, d)
-        d = np.where(fs._nan_in(px, py, cx, cy), np.nan, d)
-        return self._unflatten(d, shp)
-
-
-def _spow(x, p):
-    """``sign(x) |x|^p`` (for ``p > 0``; as ``copysign``, one operation fewer)."""
-    return np.copysign(np.abs(x) ** p, x)
-
-
-#: Maximum iterations of the safeguarded Newton solve of :meth:`Superellipse.tangent_from`
-#: (about 4 are used from the ellipse's closed form; the bracket halves on any other step).
-TANGENT_ITERATIONS = 60
 
 
 @dataclass(frozen=True)
@@ -667,7 +457,8 @@ class Superellipse(_Oval):
     the point with a given normal follows from it in closed form and the support is the
     dual norm ``(|a sin nu|^m + |b cos nu|^m)^(1/m)``, ``m = n / (n - 1)`` (the dot product
     of the support point with the normal, simplified). The tangent from a point, the ring
-    crossings and the distance are iterative (see each method).
+    crossings and the distance are iterative (:func:`grasplib.engine.objects.tangent_from`,
+    :func:`~grasplib.engine.objects.ring_angle`, :func:`~grasplib.engine.objects.distance`).
     """
 
     a: float | np.ndarray
@@ -718,227 +509,16 @@ class Superellipse(_Oval):
         """Area ``4 a b Gamma(1 + 1/n)^2 / Gamma(1 + 2/n)`` (length squared)."""
         return 4.0 * self.a * self.b * _superellipse_k(self.n)
 
-    def _g(self, s, c):
-        return (np.abs(s) ** self.n + np.abs(c) ** self.n) ** (-1.0 / self.n)
-
-    def point(self, t, cx=0.0, cy=0.0):
-        s, c = np.sin(t), np.cos(t)
-        g = self._g(s, c)
-        return cx + self.a * g * s, cy - self.b * g * c
-
-    def _sample_points(self, tk, cx=0.0, cy=0.0):
-        """As :meth:`_Oval._sample_points`; where the batch has one exponent ``n`` the
-        factor ``g`` is computed once per sample, not once per element and sample (the same
-        numbers: the products are formed in the order of :meth:`point`)."""
-        n = np.asarray(self.n)
-        if n.size == 0 or not np.all(n == n.flat[0]):
-            return super()._sample_points(tk, cx, cy)
-        n = float(n.flat[0])
-        s, c = np.sin(tk), np.cos(tk)
-        g = (np.abs(s) ** n + np.abs(c) ** n) ** (-1.0 / n)
-        a, b = np.asarray(self.a)[..., None], np.asarray(self.b)[..., None]
-        return (np.asarray(cx)[..., None] + a * g * s, np.asarray(cy)[..., None] - b * g * c)
-
-    def tangent(self, t):
-        """``g' = -g^(n+1) sin t cos t (|sin t|^(n-2) - |cos t|^(n-2))``, then the product
-        rule; ``|sin t|^n = |sin t|^(n-2) sin^2 t`` and ``g^(n+1) = g / (|sin t|^n +
-        |cos t|^n)``, so three powers in all."""
-        s, c, n = np.sin(t), np.cos(t), self.n
-        ps, pc = np.abs(s) ** (n - 2.0), np.abs(c) ** (n - 2.0)
-        sum_n = ps * (s * s) + pc * (c * c)
-        g = sum_n ** (-1.0 / n)
-        dg = -(g / sum_n) * s * c * (ps - pc)
-        return self.a * (dg * s + g * c), self.b * (g * s - dg * c)
-
-    def normal_angle(self, t):
-        s, c, n = np.sin(t), np.cos(t), self.n
-        return _near(np.arctan2(self.b * _spow(s, n - 1.0), self.a * _spow(c, n - 1.0)), t)
-
-    def param_of_normal(self, nu):
-        s, c, m = np.sin(nu), np.cos(nu), 1.0 / (self.n - 1.0)
-        return _near(np.arctan2(_spow(self.a * s, m), _spow(self.b * c, m)), nu)
-
-    def support(self, nu):
-        m = self.n / (self.n - 1.0)
-        return (np.abs(self.a * np.sin(nu)) ** m
-                + np.abs(self.b * np.cos(nu)) ** m) ** (1.0 / m)
-
-    def gauge(self, px, py, cx=0.0, cy=0.0):
-        """``(|x/a|^n + |y/b|^n)^(1/n)``, evaluated as ``M (1 + (m/M)^n)^(1/n)`` with ``M``,
-        ``m`` the larger and smaller term (no overflow or underflow)."""
-        u, v = np.abs((px - cx) / self.a), np.abs((py - cy) / self.b)
-        hi, lo = np.maximum(u, v), np.minimum(u, v)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            r = np.where(hi > 0.0, lo / hi, 0.0)
-        return hi * (1.0 + r ** self.n) ** (1.0 / self.n)
-
-    def lower_boundary(self, x):
-        with np.errstate(invalid="ignore"):
-            return -self.b * (1.0 - np.abs(x / self.a) ** self.n) ** (1.0 / self.n)
-
-    def tangent_from(self, jx, jy, cx, cy):
-        """Root in the line's normal angle ``q`` of the support condition
-        ``H(q) = h(q) - (J - C) . n(q)`` (``h`` the support function, ``n = (sin q, -cos q)``):
-        the line through ``J`` with normal ``n`` touches the shape where it vanishes. Its
-        derivative is ``H'(q) = (P*(q) - J) . (cos q, sin q)``, the signed distance from
-        ``J`` to the support point ``P*`` along the line, so Newton's step is closed form
-        (the support point and value by :meth:`_support_parts`). For ``J`` outside, with
-        ``nu0`` the normal angle at the boundary point on the ray from ``C`` through ``J``,
-        ``H(nu0) = (1 - gauge(J)) h(nu0) <= 0`` and ``H(nu0 + pi) > 0``, and ``H`` changes
-        sign once in between, at the tangency with the shape on the left. Newton starts
-        from the tangent of the ellipse with the same ``a``, ``b`` (the midpoint where that
-        is undefined) and keeps the sign-change bracket: a step that would leave it is
-        replaced by bisection. An element stops when the step is within ``1e-15 + 4e-16
-        |q|``, when ``H`` is at its round-off level, or when its bracket is that small
-        (:data:`TANGENT_ITERATIONS` at most; about 4 in practice). The parameter is the
-        support point's, taken on the ellipse's branch (within ``pi/2`` of the scaled
-        direction ``J -> C``), and ``q`` is recomputed from it as the normal angle there."""
-        shp, fs, (jx, jy, cx, cy) = self._flatten(jx, jy, cx, cy)
-        a, b = fs.a, fs.b
-        with np.errstate(all="ignore"):
-            dx, dy = jx - cx, jy - cy
-            outside = fs.gauge(jx, jy, cx, cy) >= 1.0
-            lo = fs.normal_angle(np.where(outside, fs.param_of_point(jx, jy, cx, cy), np.nan))
-            hi = lo + np.pi
-            # the ellipse's tangent (Ellipse.tangent_from) as the first estimate
-            ex, ey = -dx / a, -dy / b
-            te = np.arctan2(ey, ex) - np.arcsin(1.0 / np.hypot(ex, ey))
-            q = _near(np.arctan2(b * np.sin(te), a * np.cos(te)), lo + 0.5 * np.pi)
-            q = np.where((q > lo) & (q < hi), q, 0.5 * (lo + hi))
-            done = np.isnan(q)
-            for _ in range(TANGENT_ITERATIONS):
-                c, sn = np.cos(q), np.sin(q)
-                x, y, h = fs._support_parts(sn, c)
-                dot = dx * sn - dy * c
-                res = h - dot
-                slope = (x - dx) * c + (y - dy) * sn
-                neg = res < 0.0
-                lo, hi = np.where(neg, q, lo), np.where(neg, hi, q)
-                qn = q - res / slope
-                qn = np.where((qn >= lo) & (qn <= hi), qn, 0.5 * (lo + hi))
-                tol = 1e-15 + 4e-16 * np.abs(q)
-                noise = np.abs(res) <= 4e-16 * (h + np.abs(dx * sn) + np.abs(dy * c))
-                stop = noise | (np.abs(qn - q) <= tol) | (hi - lo <= tol)
-                q = np.where(done | noise, q, qn)
-                done |= stop
-                if done.all():
-                    break
-            ref = np.arctan2(-dy / b, -dx / a)
-            t = np.where(outside, _near(fs.param_of_normal(q), ref), np.nan)
-            px, py = fs.point(t, cx, cy)
-            s = np.hypot(px - jx, py - jy)
-            q = fs.normal_angle(t)
-        return tuple(self._unflatten(x, shp) for x in (q, s, t))
+    def _sh(self):
+        return (_obj.SUPERELLIPSE, self.a, self.b, self.n)
 
     def _second_derivs(self, t):
         """``(X, Y, X', Y', X'', Y'')``: :meth:`point` relative to ``C``, :meth:`tangent` and
-        the second derivative. With ``P = |sin t|^n + |cos t|^n``, ``w = sin t cos t
-        (|sin t|^(n-2) - |cos t|^(n-2))`` (so ``P' = n w`` and ``g' = -g w / P``),
-        ``w' = (cos^2 t - sin^2 t)(|sin t|^(n-2) - |cos t|^(n-2)) + (n - 2)(|sin t|^(n-2)
-        cos^2 t + |cos t|^(n-2) sin^2 t)`` and ``g'' = (n + 1) g w^2 / P^2 - g w' / P``
-        (every term bounded for ``n >= 2``)."""
-        s, c, n = np.sin(t), np.cos(t), self.n
-        ps, pc = np.abs(s) ** (n - 2.0), np.abs(c) ** (n - 2.0)
-        ss, cc = s * s, c * c
-        total = ps * ss + pc * cc
-        g = total ** (-1.0 / n)
-        w = s * c * (ps - pc)
-        dw = (cc - ss) * (ps - pc) + (n - 2.0) * (ps * cc + pc * ss)
-        r = w / total
-        dg = -g * r
-        d2g = g * ((n + 1.0) * r * r - dw / total)
-        a, b = self.a, self.b
-        return (a * g * s, -b * g * c, a * (dg * s + g * c), b * (g * s - dg * c),
-                a * (d2g * s + 2.0 * dg * c - g * s), b * (2.0 * dg * s + g * c - d2g * c))
+        the second derivative (:func:`grasplib.engine.objects.second_derivs`)."""
+        return self._map(_obj.second_derivs, _obj.map_second_derivs, t)
 
-    def _nearest_d2(self, x0, y0, t0, h, iterations=TANGENT_ITERATIONS):
-        """Smallest ``|Q(t) - P|^2`` near ``t0`` (``P = C + (x0, y0)``, ``t`` in ``[t0 - h,
-        t0 + h]``, a sampled local minimum): the root of ``f = (Q - P) . Q'`` where it turns
-        from negative to positive, by Newton's method (``f' = |Q'|^2 + (Q - P) . Q''``)
-        kept inside the sign-change bracket (bisection otherwise), stopped as
-        :meth:`tangent_from` is; golden section (:data:`GOLDEN_ITERATIONS`) for the elements
-        whose interval ends do not bracket a sign change. Returns the value there."""
-        lo, hi = t0 - h, t0 + h
 
-        def fdf(t):
-            x, y, dx, dy, ddx, ddy = self._second_derivs(t)
-            ex, ey = x - x0, y - y0
-            f = ex * dx + ey * dy
-            scale = (np.abs(x) + x0) * np.abs(dx) + (np.abs(y) + y0) * np.abs(dy)
-            return f, dx * dx + dy * dy + ex * ddx + ey * ddy, ex * ex + ey * ey, scale
 
-        f_lo, f_hi = fdf(lo)[0], fdf(hi)[0]
-        bracket = (f_lo <= 0.0) & (f_hi >= 0.0)
-        t = np.where(bracket, t0, np.nan)
-        done = ~bracket
-        for _ in range(iterations):
-            f, df, _, scale = fdf(t)
-            neg = f < 0.0
-            lo, hi = np.where(neg, t, lo), np.where(neg, hi, t)
-            tn = t - f / df
-            tn = np.where((tn >= lo) & (tn <= hi), tn, 0.5 * (lo + hi))
-            noise = np.abs(f) <= 4e-16 * scale
-            tol = 4e-16 * np.abs(t)
-            stop = noise | (np.abs(tn - t) <= tol) | (hi - lo <= tol)
-            t = np.where(done | noise, t, tn)
-            done |= stop
-            if done.all():
-                break
-        d2 = fdf(t)[2]
-        if not bracket.all():
-            i = np.nonzero(~bracket)[0]
-            sub, xs, ys = self.take(i), x0[i], y0[i]
-
-            def dist2(tt):
-                x, y = sub.point(tt)
-                return (x - xs) ** 2 + (y - ys) ** 2
-
-            d2[i] = _golden_min(dist2, t0[i] - h, t0[i] + h)[1]
-        return d2
-
-    def _support_parts(self, sin_nu, cos_nu):
-        """``(x, y, h)``: the support point ``P* - C`` of normal ``(sin nu, -cos nu)`` and
-        the support value ``h``. With ``A = (a |sin
-        nu|)^(1/(n-1))``, ``B = (b |cos nu|)^(1/(n-1))`` and ``S = A^n + B^n = a |sin nu| A +
-        b |cos nu| B``: ``P* - C = S^(-1/n) (a A sgn(sin nu), -b B sgn(cos nu))`` and
-        ``h = S^(1 - 1/n)`` (the point of :meth:`param_of_normal` and :meth:`support`)."""
-        n = self.n
-        au, bv = self.a * np.abs(sin_nu), self.b * np.abs(cos_nu)
-        m = 1.0 / (n - 1.0)
-        pa, pb = au ** m, bv ** m
-        total = pa * au + pb * bv
-        g = total ** (-1.0 / n)
-        h = total * g
-        return np.copysign(self.a * g * pa, sin_nu), -np.copysign(self.b * g * pb, cos_nu), h
-
-    def distance(self, px, py, cx=0.0, cy=0.0):
-        """Signed Euclidean distance. By the two mirror symmetries the nearest point is in
-        the quadrant of ``P``; that quarter of the boundary is sampled at
-        :data:`DISTANCE_SAMPLES` parameters (plus one beyond each axis) and every sampled
-        local minimum of ``|Q - P|^2`` is refined within its two sample intervals
-        (:meth:`_nearest_d2`: a safeguarded Newton root of ``(Q - P) . Q'``, golden section
-        where the ends do not bracket it); the smallest is kept. Outside the shape the
-        quarter has a single critical point; inside there may be up to three (near the
-        corners' centres of curvature), all refined."""
-        shp, fs, (px, py, cx, cy) = self._flatten(px, py, cx, cy)
-        x0, y0 = np.abs(px - cx), np.abs(py - cy)
-        h = 0.5 * np.pi / DISTANCE_SAMPLES
-        tk = 0.5 * np.pi + h * np.arange(-1, DISTANCE_SAMPLES + 2)
-        with np.errstate(all="ignore"):
-            qx, qy = fs._sample_points(tk)
-            d2 = (qx - x0[:, None]) ** 2 + (qy - y0[:, None]) ** 2
-            mid = d2[:, 1:-1]
-            i, k = np.nonzero((mid <= d2[:, :-2]) & (mid <= d2[:, 2:]))
-            k = k + 1
-            sub, xs, ys = fs.take(i), x0[i], y0[i]
-
-            fmin = sub._nearest_d2(xs, ys, tk[k], h)
-            best = np.full(x0.shape, np.inf)
-            np.minimum.at(best, i, np.minimum(fmin, d2[i, k]))
-            d = np.sqrt(best)
-            d = np.where(fs.gauge(px, py, cx, cy) < 1.0, -d, d)
-        d = np.where(fs._nan_in(px, py, cx, cy), np.nan, d)
-        return self._unflatten(d, shp)
 
 
 def as_shape(obj) -> Shape:

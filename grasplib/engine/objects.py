@@ -24,6 +24,11 @@ point (:func:`distance`). A NaN argument or parameter gives NaN from the iterati
 primitives of the ellipse and the superellipse (and from :func:`drop_height`); the closed
 forms propagate NaN as their arithmetic does.
 
+The ``map_*`` loops evaluate a function over the columns of a 2-D array (built by the array
+methods of :mod:`grasplib.shapes`; :func:`shape_tuple_columns` gives its shape rows); the
+sampled searches reuse their samples of the boundary along a run of columns with the
+same shape (the same numbers as sampling anew).
+
 Compiled with numba through :func:`grasplib._jit.jit` (``error_model='numpy'``).
 """
 
@@ -139,21 +144,30 @@ def _g(s, c, n):
 
 
 @jit
+def _offset(sh, t):
+    """``(X, Y)`` with ``P(t) = C + (X, -Y)``: circle ``r (sin t, cos t)``, ellipse ``(a sin
+    t, b cos t)``, superellipse ``g(t) (a sin t, b cos t)`` with ``g = (|sin t|^n + |cos
+    t|^n)^(-1/n)``."""
+    kind = sh[0]
+    if kind == CIRCLE:
+        r = sh[1]
+        return r * np.sin(t), r * np.cos(t)
+    if kind == ELLIPSE:
+        return sh[1] * np.sin(t), sh[2] * np.cos(t)
+    s, c = np.sin(t), np.cos(t)
+    g = _g(s, c, sh[3])
+    return sh[1] * g * s, sh[2] * g * c
+
+
+@jit
 def point(sh, t, cx, cy):
     """Boundary point ``(px, py)`` of parameter ``t`` about the centre ``(cx, cy)``.
 
     Circle ``C + r (sin t, -cos t)``, ellipse ``C + (a sin t, -b cos t)``, superellipse
     ``C + g(t) (a sin t, -b cos t)`` with ``g = (|sin t|^n + |cos t|^n)^(-1/n)``.
     """
-    kind = sh[0]
-    if kind == CIRCLE:
-        r = sh[1]
-        return cx + r * np.sin(t), cy - r * np.cos(t)
-    if kind == ELLIPSE:
-        return cx + sh[1] * np.sin(t), cy - sh[2] * np.cos(t)
-    s, c = np.sin(t), np.cos(t)
-    g = _g(s, c, sh[3])
-    return cx + sh[1] * g * s, cy - sh[2] * g * c
+    x, y = _offset(sh, t)
+    return cx + x, cy - y
 
 
 @jit
@@ -537,21 +551,29 @@ def _nearest_d2(sh, x0, y0, t0, h):
 
 
 @jit
-def _superellipse_distance(sh, px, py, cx, cy):
+def _distance_table(sh, table):
+    """The :func:`_offset` of the samples of :func:`_superellipse_distance` (rows ``k =
+    0 ... DISTANCE_SAMPLES + 2`` at ``t = pi/2 + (k - 1) pi / (2 DISTANCE_SAMPLES)``)."""
+    h = 0.5 * np.pi / DISTANCE_SAMPLES
+    for k in range(DISTANCE_SAMPLES + 3):
+        table[k, 0], table[k, 1] = _offset(sh, _HALF_PI + h * (k - 1))
+
+
+@jit
+def _superellipse_distance(sh, px, py, cx, cy, table):
     """Signed distance to the superellipse. By the two mirror symmetries the nearest point is
     in the quadrant of ``P``; that quarter of the boundary is sampled at
     :data:`DISTANCE_SAMPLES` parameters (plus one beyond each axis) and every sampled local
     minimum of ``|Q - P|^2`` is refined within its two sample intervals
     (:func:`_nearest_d2`); the smallest is kept. Outside the shape the quarter has a single
     critical point; inside there may be up to three (near the corners' centres of
-    curvature), all refined."""
+    curvature), all refined. ``table`` holds the samples (:func:`_distance_table`)."""
     x0, y0 = np.abs(px - cx), np.abs(py - cy)
     h = 0.5 * np.pi / DISTANCE_SAMPLES
     m = DISTANCE_SAMPLES + 3
     d2 = np.empty(m)
     for k in range(m):
-        qx, qy = point(sh, _HALF_PI + h * (k - 1), 0.0, 0.0)
-        ex, ey = qx - x0, qy - y0
+        ex, ey = (0.0 + table[k, 0]) - x0, (0.0 - table[k, 1]) - y0
         d2[k] = ex * ex + ey * ey
     best = _INF
     for k in range(1, m - 1):
@@ -564,10 +586,8 @@ def _superellipse_distance(sh, px, py, cx, cy):
 
 
 @jit
-def distance(sh, px, py, cx, cy):
-    """Signed Euclidean distance from ``P`` to the boundary (negative inside): the circle's
-    closed form, the ellipse's by :func:`_ellipse_distance` (Eberly), the superellipse's by
-    :func:`_superellipse_distance` (sampled and refined). NaN for a NaN argument (ovals)."""
+def _distance(sh, px, py, cx, cy, table):
+    """:func:`distance` with the superellipse's samples in ``table``."""
     kind = sh[0]
     if kind == CIRCLE:
         return np.hypot(px - cx, py - cy) - sh[1]
@@ -575,7 +595,18 @@ def distance(sh, px, py, cx, cy):
         return _NAN
     if kind == ELLIPSE:
         return _ellipse_distance(sh[1], sh[2], px, py, cx, cy)
-    return _superellipse_distance(sh, px, py, cx, cy)
+    return _superellipse_distance(sh, px, py, cx, cy, table)
+
+
+@jit
+def distance(sh, px, py, cx, cy):
+    """Signed Euclidean distance from ``P`` to the boundary (negative inside): the circle's
+    closed form, the ellipse's by :func:`_ellipse_distance` (Eberly), the superellipse's by
+    :func:`_superellipse_distance` (sampled and refined). NaN for a NaN argument (ovals)."""
+    table = np.empty((DISTANCE_SAMPLES + 3, 2))
+    if sh[0] == SUPERELLIPSE:
+        _distance_table(sh, table)
+    return _distance(sh, px, py, cx, cy, table)
 
 
 # -- lines and rings -----------------------------------------------------------------------------
@@ -678,7 +709,16 @@ def _ring_psi(sh, ox, oy, radius, cx, cy, base, lo, hi, flo, fhi):
 
 
 @jit
-def _oval_ring_angle(sh, ox, oy, radius, cx, cy, branch):
+def _ring_table(sh, table):
+    """The :func:`_offset` of the samples of :func:`_oval_ring_angle` (row ``k`` at ``t =
+    -pi + 2 pi k / RING_SAMPLES``)."""
+    h = _TWO_PI / RING_SAMPLES
+    for k in range(RING_SAMPLES):
+        table[k, 0], table[k, 1] = _offset(sh, -np.pi + h * k)
+
+
+@jit
+def _oval_ring_angle(sh, ox, oy, radius, cx, cy, branch, table):
     """:func:`ring_angle` of the ellipse and the superellipse.
 
     The crossings are found by sampling ``|P(t) - O| - radius`` at :data:`RING_SAMPLES`
@@ -691,14 +731,14 @@ def _oval_ring_angle(sh, ox, oy, radius, cx, cy, branch):
     other, and the other, as for the circle. For a ring about an ``O`` outside the shape they
     are the points a radius turning clockwise (``+1``) or counter-clockwise (``-1``) about
     ``O`` meets first. Returns ``arctan2(cy - oy, cx - ox) + psi``, in ``(-2 pi, 2 pi)`` like
-    the circle's; NaN where the ring misses the boundary.
+    the circle's; NaN where the ring misses the boundary. ``table`` holds the samples
+    (:func:`_ring_table`).
     """
     base = np.arctan2(cy - oy, cx - ox)
     h = _TWO_PI / RING_SAMPLES
     fk = np.empty(RING_SAMPLES)
     for k in range(RING_SAMPLES):
-        px, py = point(sh, -np.pi + h * k, cx, cy)
-        fk[k] = np.hypot(px - ox, py - oy) - radius
+        fk[k] = np.hypot((cx + table[k, 0]) - ox, (cy - table[k, 1]) - oy) - radius
     hi_psi, lo_psi = -_INF, _INF
     # sign changes between neighbouring samples
     for k in range(RING_SAMPLES):
@@ -729,11 +769,8 @@ def _oval_ring_angle(sh, ox, oy, radius, cx, cy, branch):
 
 
 @jit
-def ring_angle(sh, ox, oy, radius, cx, cy, branch):
-    """Boundary points at distance ``radius`` from ``O``, as their angle about ``O``
-    (counter-clockwise from ``+x``): ``branch = +1`` the one counter-clockwise of the
-    direction from ``O`` to ``C``, ``-1`` the other; NaN where the ring misses the boundary.
-    The circle's closed form; the ovals' by :func:`_oval_ring_angle`."""
+def _ring_angle(sh, ox, oy, radius, cx, cy, branch, table):
+    """:func:`ring_angle` with the ovals' samples in ``table``."""
     if sh[0] == CIRCLE:
         r = sh[1]
         dx, dy = cx - ox, cy - oy
@@ -743,7 +780,19 @@ def ring_angle(sh, ox, oy, radius, cx, cy, branch):
     if (np.isnan(ox) or np.isnan(oy) or np.isnan(radius) or np.isnan(cx) or np.isnan(cy)
             or np.isnan(branch) or _isnan4(sh)):
         return _NAN
-    return _oval_ring_angle(sh, ox, oy, radius, cx, cy, branch)
+    return _oval_ring_angle(sh, ox, oy, radius, cx, cy, branch, table)
+
+
+@jit
+def ring_angle(sh, ox, oy, radius, cx, cy, branch):
+    """Boundary points at distance ``radius`` from ``O``, as their angle about ``O``
+    (counter-clockwise from ``+x``): ``branch = +1`` the one counter-clockwise of the
+    direction from ``O`` to ``C``, ``-1`` the other; NaN where the ring misses the boundary.
+    The circle's closed form; the ovals' by :func:`_oval_ring_angle`."""
+    table = np.empty((RING_SAMPLES, 2))
+    if sh[0] != CIRCLE:
+        _ring_table(sh, table)
+    return _ring_angle(sh, ox, oy, radius, cx, cy, branch, table)
 
 
 # -- loops over batches (grasplib.shapes' array methods) ----------------------------------------
@@ -828,12 +877,24 @@ def map_gauge(Z):
 
 
 @jit
+def _same(sh, last):
+    """Whether two shape tuples are equal (a NaN never is)."""
+    return sh[0] == last[0] and sh[1] == last[1] and sh[2] == last[2] and sh[3] == last[3]
+
+
+@jit
 def map_distance(Z):
-    """:func:`distance` over the columns of ``Z`` (rows: shape, px, py, cx, cy)."""
+    """:func:`distance` over the columns of ``Z`` (rows: shape, px, py, cx, cy); the samples
+    of a superellipse are computed once for a run of columns with the same shape."""
     out = np.empty((1, Z.shape[1]))
+    table = np.empty((DISTANCE_SAMPLES + 3, 2))
+    last = (_NAN, _NAN, _NAN, _NAN)
     for i in range(Z.shape[1]):
-        out[0, i] = distance((Z[0, i], Z[1, i], Z[2, i], Z[3, i]), Z[4, i], Z[5, i], Z[6, i],
-                             Z[7, i])
+        sh = (Z[0, i], Z[1, i], Z[2, i], Z[3, i])
+        if sh[0] == SUPERELLIPSE and not _same(sh, last):
+            _distance_table(sh, table)
+            last = sh
+        out[0, i] = _distance(sh, Z[4, i], Z[5, i], Z[6, i], Z[7, i], table)
     return out
 
 
@@ -878,11 +939,17 @@ def map_tangent_from(Z):
 @jit
 def map_ring_angle(Z):
     """:func:`ring_angle` over the columns of ``Z`` (rows: shape, ox, oy, radius, cx, cy,
-    branch)."""
+    branch); the samples of an oval are computed once for a run of columns with the same
+    shape."""
     out = np.empty((1, Z.shape[1]))
+    table = np.empty((RING_SAMPLES, 2))
+    last = (_NAN, _NAN, _NAN, _NAN)
     for i in range(Z.shape[1]):
-        out[0, i] = ring_angle((Z[0, i], Z[1, i], Z[2, i], Z[3, i]), Z[4, i], Z[5, i],
-                               Z[6, i], Z[7, i], Z[8, i], Z[9, i])
+        sh = (Z[0, i], Z[1, i], Z[2, i], Z[3, i])
+        if sh[0] != CIRCLE and not _same(sh, last):
+            _ring_table(sh, table)
+            last = sh
+        out[0, i] = _ring_angle(sh, Z[4, i], Z[5, i], Z[6, i], Z[7, i], Z[8, i], Z[9, i], table)
     return out
 
 
