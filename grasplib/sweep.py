@@ -267,7 +267,7 @@ DATA_DIR = _PACKAGE_DIR.parent / "data"
 CHUNK_GRASPS = 65_000
 #: Caches shipped inside an installed package (``grasplib/data/`` in the wheel; read only).
 SHIPPED_DATA_DIR = _PACKAGE_DIR / "data"
-_SOURCE_FILES = ("_checks.py", "codes.py", "shapes.py", "simulate.py", "_jit.py",
+_SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "shapes.py", "simulate.py", "_jit.py",
                  "engine/__init__.py", "engine/objects.py", "engine/approach.py",
                  "engine/finger.py", "engine/cases.py", "engine/travel.py")
 _CODE_FILL = -1
