@@ -162,67 +162,70 @@ def _eval_tip_stick(p, y, u, sigma, psx, psy, ys, alpha_s, cfg):
 # -- tip slide ----------------------------------------------------------------------------
 
 @jit
-def _tip_slide_residual(p, y, z, sigma, derived):
+def _tip_slide_parts(p, y, z, sigma, derived):
     """Residuals of the sliding tip in ``z = (theta1, theta2, alpha, f_N)``: the tip on the
-    object at parameter ``alpha`` (two, in ``l``) and the two torque balances (in ``k2``)."""
+    object at parameter ``alpha`` (two, in ``l``) and the two torque balances (in ``k2``);
+    then the trigonometry the Jacobian shares with them (:func:`_tip_slide_jac`)."""
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(p)
     sh = shape_of(p)
     th1, th2, al, fn = z[0], z[1], z[2], z[3]
     cy = y0 - y
     q1 = phi1 + th1
     q2 = q1 + phi2 + th2
-    tx = l * (np.cos(q1) + np.cos(q2))
-    ty = l * (np.sin(q1) + np.sin(q2))
+    cq1, sq1, cq2, sq2 = np.cos(q1), np.sin(q1), np.cos(q2), np.sin(q2)
+    tx = l * (cq1 + cq2)
+    ty = l * (sq1 + sq2)
     psi = np.arctan2(ty, tx)
     rho = np.hypot(tx, ty)
     nu = normal_of(sh, al)
     b2 = -nu if derived else nu
-    a2 = np.cos(q2 + b2) - sigma * mu * np.sin(q2 + b2)
-    a1 = np.cos(psi - nu) - sigma * mu * np.sin(psi - nu)
+    c2, s2 = np.cos(q2 + b2), np.sin(q2 + b2)
+    c1, s1 = np.cos(psi - nu), np.sin(psi - nu)
+    a2 = c2 - sigma * mu * s2
+    a1 = c1 - sigma * mu * s1
     if sh[0] == CIRCLE:
-        ex, ey = tx - xc - r * np.sin(al), ty - cy + r * np.cos(al)
+        sal, cal = np.sin(al), np.cos(al)
+        ex, ey = tx - xc - r * sal, ty - cy + r * cal
     else:
+        sal, cal = 0.0, 0.0
         bx, by = point(sh, al, xc, cy)
         ex, ey = tx - bx, ty - by
-    f = np.empty(4)
-    f[0] = ex / l
-    f[1] = ey / l
-    f[2] = (k2 * th2 + l * fn * a2) / k2
-    f[3] = (k1 * th1 + rho * fn * a1) / k2
-    return f
+    f = (ex / l, ey / l, (k2 * th2 + l * fn * a2) / k2, (k1 * th1 + rho * fn * a1) / k2)
+    return f, (sq2, cq2, tx, ty, psi, nu, c2, s2, c1, s1, sal, cal)
 
 
 @jit
-def _tip_slide_jacobian(p, z, sigma, derived):
-    """Jacobian of :func:`_tip_slide_residual` (rows: residuals; columns: theta1, theta2,
-    alpha, f_N)."""
-    phi1, phi2, k1, k2, mu, r, _, l, _, _ = _params(p)
+def _tip_slide_residual(p, y, z, sigma, derived):
+    """The residuals of :func:`_tip_slide_parts` as an array."""
+    f = _tip_slide_parts(p, y, z, sigma, derived)[0]
+    out = np.empty(4)
+    out[0], out[1], out[2], out[3] = f
+    return out
+
+
+@jit
+def _tip_slide_jac(p, z, sigma, derived, parts):
+    """Jacobian of the sliding-tip residuals (rows: residuals; columns: theta1, theta2,
+    alpha, f_N), from the trigonometry ``parts`` of :func:`_tip_slide_parts` at ``z``."""
+    _, _, k1, k2, mu, r, _, l, _, _ = _params(p)
     sh = shape_of(p)
-    th1, th2, al, fn = z[0], z[1], z[2], z[3]
-    q1 = phi1 + th1
-    q2 = q1 + phi2 + th2
-    tx = l * (np.cos(q1) + np.cos(q2))
-    ty = l * (np.sin(q1) + np.sin(q2))
+    al, fn = z[2], z[3]
+    sq2, cq2, tx, ty, psi, _, c2, s2, c1, s1, sal, cal = parts
     rho2 = tx * tx + ty * ty
     rho = np.sqrt(rho2)
-    psi = np.arctan2(ty, tx)
     # the tip moves by (-ty, tx) per theta1 and by l (-sin q2, cos q2) per theta2
-    dtx2, dty2 = -l * np.sin(q2), l * np.cos(q2)
+    dtx2, dty2 = -l * sq2, l * cq2
     dpsi2 = (tx * dty2 - ty * dtx2) / rho2
     drho2 = (tx * dtx2 + ty * dty2) / rho
     sb = -1.0 if derived else 1.0
     if sh[0] == CIRCLE:
-        nu, dnu = al, 1.0
-        dpx, dpy = r * np.cos(al), r * np.sin(al)
+        dnu = 1.0
+        dpx, dpy = r * cal, r * sal
     else:  # the normal turns at the rate d nu / dt (a central difference)
-        nu = normal_angle(sh, al)
         dnu = wrap(normal_angle(sh, al + 1e-6) - normal_angle(sh, al - 1e-6)) / 2e-6
         dpx, dpy = tangent(sh, al)
-    b2 = sb * nu
-    c2, s2 = np.cos(q2 + b2), np.sin(q2 + b2)
     a2 = c2 - sigma * mu * s2
     da2 = -s2 - sigma * mu * c2
-    c1, s1 = np.cos(psi - nu), np.sin(psi - nu)
     a1 = c1 - sigma * mu * s1
     da1 = -s1 - sigma * mu * c1
     jac = np.empty((4, 4))
@@ -240,6 +243,12 @@ def _tip_slide_jacobian(p, z, sigma, derived):
 
 
 @jit
+def _tip_slide_jacobian(p, z, sigma, derived):
+    """Jacobian of :func:`_tip_slide_residual` with respect to ``z``."""
+    return _tip_slide_jac(p, z, sigma, derived, _tip_slide_parts(p, 0.0, z, sigma, derived)[1])
+
+
+@jit
 def solve_tip_slide(p, y, z0, sigma, derived, maxit=40, tol=1e-12):
     """Sliding-tip equilibrium by Newton from ``z0 = (theta1, theta2, alpha, f_N)``, steps
     clipped to 0.5; returns ``(z, converged)`` (validity: :func:`tip_slide_valid`)."""
@@ -248,18 +257,22 @@ def solve_tip_slide(p, y, z0, sigma, derived, maxit=40, tol=1e-12):
     best, since = np.inf, 0.0
     full = 1.0
     for _ in range(maxit):
-        f = _tip_slide_residual(p, y, z, sigma, derived)
+        f, parts = _tip_slide_parts(p, y, z, sigma, derived)
         fabs = _max(_max(_max(abs(f[0]), abs(f[1])), abs(f[2])), abs(f[3]))
         conv = abs(f[0]) < tol and abs(f[1]) < tol and abs(f[2]) < tol and abs(f[3]) < tol
         if conv:
             ok = True
         best, since, stalled = _stalled(best, since, fabs, full)
-        if conv or not np.all(np.isfinite(f)) or stalled:
+        finite = (math.isfinite(f[0]) and math.isfinite(f[1]) and math.isfinite(f[2])
+                  and math.isfinite(f[3]))
+        if conv or not finite or stalled:
             break
-        jac = _tip_slide_jacobian(p, z, sigma, derived)
+        jac = _tip_slide_jac(p, z, sigma, derived, parts)
         det = np.linalg.det(jac) if np.all(np.isfinite(jac)) else _NAN
         if math.isfinite(det) and abs(det) > 1e-300:
-            step = np.linalg.solve(jac, -f)
+            rhs = np.empty(4)
+            rhs[0], rhs[1], rhs[2], rhs[3] = -f[0], -f[1], -f[2], -f[3]
+            step = np.linalg.solve(jac, rhs)
         else:
             step = np.full(4, _NAN)
         full = 1.0
