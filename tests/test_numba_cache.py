@@ -64,8 +64,11 @@ def test_damaged_cache_is_discarded_and_rebuilt(tmp_path):
                 for p in (ROOT / "grasplib").glob("**/*.py")
                 if "_jit import jit" in p.read_text(encoding="utf-8")}
     engine = {m for m in compiled if m.startswith("engine.")}
-    # every module of the engine is cached (the run uses them all); nothing else is
-    assert engine and engine <= modules <= compiled, (modules, compiled)
+    # every module of the engine is cached (the run uses them all), and only compiled
+    # modules are (files a deleted module left in a working copy's __pycache__ aside)
+    sources = {_module(p.parent.relative_to(ROOT / "grasplib"), p.stem)
+               for p in (ROOT / "grasplib").glob("**/*.py")}
+    assert engine and engine <= modules and modules & sources <= compiled, (modules, compiled)
     for p in cached:
         p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])
     got, warned, err = _run(pkg, home)

@@ -36,9 +36,6 @@ from .._jit import jit
 from ..codes import Case, Event
 from .finger import (
     HALF_PI,
-    _clip,
-    _max,
-    _min,
     boundary_param,
     elbow_angle,
     elbow_branch,
@@ -50,7 +47,18 @@ from .finger import (
     wrap,
     wrap_test,
 )
-from .objects import CIRCLE, normal_angle, param_of_normal, point, ring_angle, tangent, tangent_from
+from .objects import (
+    CIRCLE,
+    _clip,
+    _max,
+    _min,
+    normal_angle,
+    param_of_normal,
+    point,
+    ring_angle,
+    tangent,
+    tangent_from,
+)
 
 __all__ = ["PARAM_ROWS", "CFG_FIELDS", "EVAL_FIELDS", "evaluate", "solve_tip_slide",
            "solve_tip_slide_from_rest", "tip_slide_state", "tip_slide_valid",

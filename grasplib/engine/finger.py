@@ -8,7 +8,7 @@ radians, lengths in the link length ``l`` or any one unit; the object is a shape
 ``(0, r, r, 2)``, for which the closed forms are used).
 
 Scalar forms of numpy's elementwise rules (``_max`` is ``np.maximum``: NaN if either is NaN,
-...) keep the results those of the array formulas they replace, to round-off.
+..., from :mod:`grasplib.engine.objects`) keep the results those of the array formulas.
 """
 
 from __future__ import annotations
@@ -18,6 +18,9 @@ import numpy as np
 from .._jit import jit
 from .objects import (
     CIRCLE,
+    _clip,
+    _fmin,
+    _max,
     distance,
     normal_angle,
     param_of_normal,
@@ -39,47 +42,7 @@ TWO_POINT_TOL = 1e-10
 _NAN = np.nan
 
 
-# -- numpy's elementwise rules for scalars ---------------------------------------------------
-
-@jit
-def _max(a, b):
-    """``np.maximum``: NaN if either is NaN."""
-    if a != a or b != b:
-        return _NAN
-    return a if a >= b else b
-
-
-@jit
-def _min(a, b):
-    """``np.minimum``: NaN if either is NaN."""
-    if a != a or b != b:
-        return _NAN
-    return a if a <= b else b
-
-
-@jit
-def _fmin(a, b):
-    """``np.fmin``: a NaN is ignored."""
-    if a != a:
-        return b
-    if b != b:
-        return a
-    return a if a <= b else b
-
-
-@jit
-def _clip(a, lo, hi):
-    """``np.clip``."""
-    return _min(_max(a, lo), hi)
-
-
-@jit
-def _sign(a):
-    """``np.sign`` (NaN for NaN)."""
-    if a != a:
-        return _NAN
-    return 1.0 if a > 0.0 else (-1.0 if a < 0.0 else 0.0)
-
+# -- angles ------------------------------------------------------------------------------
 
 @jit
 def wrap(a):

@@ -81,7 +81,7 @@ _INF = np.inf
 _F_EBERLY, _F_RING, _F_DIST2 = 0, 1, 2
 
 
-# -- numpy's elementwise rules for scalars -------------------------------------------------------
+# -- numpy's elementwise rules for scalars (the engine's other layers use them too) -----------
 
 @jit
 def _max(a, b):
@@ -97,6 +97,22 @@ def _min(a, b):
     if a != a or b != b:
         return _NAN
     return a if a <= b else b
+
+
+@jit
+def _fmin(a, b):
+    """``np.fmin``: a NaN is ignored."""
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return a if a <= b else b
+
+
+@jit
+def _clip(a, lo, hi):
+    """``np.clip``."""
+    return _min(_max(a, lo), hi)
 
 
 @jit

@@ -1,8 +1,9 @@
 """Quasi-static travel of one grasp: continuation, event location and the events themselves.
 
 :func:`run_grasp` advances one grasp from its first contact until it is decided, as compiled
-scalar code; :func:`run_batch` runs many (in parallel over the cores, ``prange``, or on one
-thread). Each grasp is in one contact case (:class:`grasplib.codes.Case`, solved by
+scalar code; :func:`run_serial` and :func:`run_parallel` run many (on this thread, or over
+numba's threads with ``prange``; :func:`grasplib.engine.run_batch` chooses). Each grasp is
+in one contact case (:class:`grasplib.codes.Case`, solved by
 :func:`grasplib.engine.cases.evaluate`) and one mode: *stepping* (advance ``y`` by ``h``),
 *bracketing* an event, or *firing* it. Each trial (:func:`_trial`):
 
@@ -68,10 +69,6 @@ from .cases import (
     tip_slide_valid,
 )
 from .finger import (
-    _clip,
-    _max,
-    _min,
-    _sign,
     at_limit,
     boundary_param,
     elbow_branch,
@@ -86,9 +83,10 @@ from .finger import (
     wrap,
     wrap_test,
 )
-from .objects import CIRCLE, distance, param_of_normal, point
+from .objects import CIRCLE, _clip, _max, _min, _sign, distance, param_of_normal, point
 
-__all__ = ["S_ROWS", "N_ROWS", "HISTORY_FIELDS", "new_state", "run_grasp", "run_batch"]
+__all__ = ["S_ROWS", "N_ROWS", "HISTORY_FIELDS", "new_state", "run_grasp", "run_serial",
+           "run_parallel"]
 
 #: Float state of a grasp: travel, step, link angles, contact angle, secant rates, event
 #: bracket (far end, clearances at both ends), peak forces, last force and normal force,
@@ -904,7 +902,3 @@ def run_parallel(P, cfg, S, N, A, W, H):
     for i in prange(P.shape[0]):
         run_grasp(P[i], cfg, S[i], N[i], A[i], W[i], H[i])
 
-
-def run_batch(P, cfg, S, N, A, W, H, parallel: bool) -> None:
-    """Run every grasp of the table ``P`` (rows), in parallel or on this thread."""
-    (run_parallel if parallel else run_serial)(P, cfg, S, N, A, W, H)
