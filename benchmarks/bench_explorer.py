@@ -23,7 +23,7 @@ on the engine).
 ``--widgets FILE`` times another version of ``grasplib/widgets.py`` (loaded as a module of
 the installed ``grasplib``), e.g. the one before the in-place redraw::
 
-    git show ae77a5f:grasplib/widgets.py > /tmp/widgets_old.py
+    git show b333858~1:grasplib/widgets.py > /tmp/widgets_old.py
     python benchmarks/bench_explorer.py --widgets /tmp/widgets_old.py
 
 Usage: ``python benchmarks/bench_explorer.py [--moves N] [--no-traces] [--widgets FILE]``
