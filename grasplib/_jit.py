@@ -14,8 +14,9 @@ so that later processes load it instead of compiling again. Unlike ``cache=True`
   disk) is discarded and rebuilt, with one warning; numba's loader raises on every later
   run until someone deletes the file by hand.
 
-The first compile on a machine takes about 25 s (measured on a 2-core x86-64 machine with
-numba 0.68); a later process loads the cached code in about a second. The first function
+The first compile on a machine takes about a minute (65 s of CPU for the whole engine,
+measured on a 2-core x86-64 machine with numba 0.68); a later process loads the cached code
+in a second or two. The first function
 compiled in a process says so on stderr, once, so that a chapter or a widget that waits for
 it tells the reader why.
 
@@ -53,7 +54,7 @@ def _warn_once(kind: str, message: str) -> None:
 def _note_compile() -> None:
     if "compile" not in _warned:
         _warned.add("compile")
-        print("grasplib: compiling the engine for this machine (about 25 s, once; later "
+        print("grasplib: compiling the engine for this machine (about a minute, once; later "
               "runs load it from numba's cache)", file=sys.stderr, flush=True)
 
 
@@ -102,7 +103,7 @@ def _compile(func: Callable, **extra) -> Callable:
         disp._cache = _SafeCache(disp.py_func)  # what Dispatcher.enable_caching does
     except RuntimeError as exc:  # "no locator available": nowhere to write a cache
         _warn_once("locate", f"grasplib: no writable place for numba's cache ({exc}); "
-                   "grasplib compiles in memory in every process, about 25 s each (set "
+                   "grasplib compiles in memory in every process, about a minute each (set "
                    "NUMBA_CACHE_DIR to a writable folder to keep the compiled code)")
     return disp
 

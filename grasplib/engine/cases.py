@@ -81,6 +81,10 @@ EVAL_FIELDS = ("ok", "u", "q1", "q2", "px", "py", "alpha", "fN", "fT", "fR", "ev
 (C_MAX_STEPS, C_MAX_TURN, C_MAX_TRAVEL, C_STATIC, C_DERIVED, C_FACE, C_MAX_STALLS,
  C_ENCLOSURE, C_LINK1, C_BREAKAWAY, C_LINK1_FORCE, C_LOCK, C_EVENT_TOL, C_MAX_STEP, C_H0,
  C_MAX_EVENTS, C_MAX_ITER) = range(len(CFG_FIELDS))
+#: Newton iterations of the sliding tip from the last state and from rest (numpy integers,
+#: as every integer constant passed to a compiled function here: numba compiles a callee once
+#: for them, not once per literal value)
+SLIDE_ITERATIONS, SNAP_ITERATIONS = np.int64(40), np.int64(60)
 _TS, _TK, _L2, _J2, _L1 = (int(c) for c in Case)
 (_E_NONE, _E_SLIP, _E_PULL, _E_SEPARATE, _E_LIMIT, _E_TWO_POINT, _E_TO_L2, _E_TO_J2,
  _E_TO_TK, _E_SLID_OFF, _E_TO_L1, _E_WRAP_OK) = (int(e) for e in list(Event)[:12])
@@ -257,7 +261,7 @@ def _tip_slide_jacobian(p, z, sigma, derived):
 
 
 @jit
-def solve_tip_slide(p, y, z0, sigma, derived, maxit=40, tol=1e-12):
+def solve_tip_slide(p, y, z0, sigma, derived, maxit, tol=1e-12):
     """Sliding-tip equilibrium by Newton from ``z0 = (theta1, theta2, alpha, f_N)``, steps
     clipped to 0.5; returns ``(z, converged)`` (validity: :func:`tip_slide_valid`)."""
     z = z0.copy()
@@ -308,7 +312,7 @@ def solve_tip_slide_from_rest(p, y, alpha0, sigma, derived):
     z0 = np.zeros(4)
     z0[2] = alpha0
     z0[3] = 1e-3 * k2 / l
-    z, conv = solve_tip_slide(p, y, z0, sigma, derived, 60)
+    z, conv = solve_tip_slide(p, y, z0, sigma, derived, SNAP_ITERATIONS)
     q1 = p[0] + z[0]
     q2 = q1 + p[1] + z[1]
     gamma = q2 - q1
@@ -353,7 +357,7 @@ def _eval_tip_slide(p, y, u, sigma, q1_last, q2_last, fn_last, cfg):
     z0[1] = wrap(q2_last - q1_last) - phi2
     z0[2] = u
     z0[3] = fn_last
-    z, ok = solve_tip_slide(p, y, z0, sigma, cfg[C_DERIVED] != 0.0)
+    z, ok = solve_tip_slide(p, y, z0, sigma, cfg[C_DERIVED] != 0.0, SLIDE_ITERATIONS)
     th1, th2, alpha, fN = z[0], z[1], z[2], z[3]
     q1 = phi1 + th1
     q2 = q1 + phi2 + th2
@@ -723,7 +727,7 @@ def _eval_link1(p, y, u, sigma, cfg):
     # the wrap test and link 2 meeting the object are yes/no tests: clearance -1 or 1
     discrete = False
     if cfg[C_LINK1] == 3.0:  # 'repeat': the wrap test at every step
-        if wrap_test(q1, xc, cy, sh, l, True):
+        if wrap_test(q1, xc, cy, sh, l, np.bool_(True)):
             ev = _E_WRAP_OK
             discrete = True
     if a1 > l:

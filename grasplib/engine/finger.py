@@ -40,6 +40,8 @@ HALF_PI = 0.5 * np.pi
 #: Two-point contact counts from a clearance of ``-TWO_POINT_TOL l`` (round-off of a tangency).
 TWO_POINT_TOL = 1e-10
 _NAN = np.nan
+#: True as a numpy boolean: numba compiles a callee once for it, not once per literal.
+_YES = np.bool_(True)
 
 
 # -- angles ------------------------------------------------------------------------------
@@ -211,7 +213,7 @@ def enclosure_angle(q1, tx, ty, cx, cy, sh, by_normal):
 @jit
 def encloses(q1, tx, ty, cx, cy, sh):
     """Enclosure test at two-point contact: ``alpha_1 < 90 deg < alpha_T`` (mirror symmetry)."""
-    a_t = enclosure_angle(q1, tx, ty, cx, cy, sh, True)
+    a_t = enclosure_angle(q1, tx, ty, cx, cy, sh, _YES)
     return q1 < HALF_PI and a_t > HALF_PI
 
 

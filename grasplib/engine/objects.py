@@ -78,7 +78,10 @@ _NAN = np.nan
 _INF = np.inf
 
 # residuals of the generic iterations (:func:`_residual`)
-_F_EBERLY, _F_RING, _F_DIST2 = 0, 1, 2
+# (numpy integers: numba compiles a callee once for them, not once per literal value)
+_F_EBERLY, _F_RING, _F_DIST2 = np.int64(0), np.int64(1), np.int64(2)
+_ROOT_IT, _GOLDEN_IT, _RING_GOLDEN_IT = (np.int64(ROOT_ITERATIONS), np.int64(GOLDEN_ITERATIONS),
+                                         np.int64(RING_GOLDEN_ITERATIONS))
 
 
 # -- numpy's elementwise rules for scalars (the engine's other layers use them too) -----------
@@ -505,7 +508,7 @@ def _ellipse_distance(a, b, px, py, cx, cy):
             f_lo = _max(_residual(_F_EBERLY, sh, n0, r0, z1, 0.0, 0.0, u_lo), 0.0)
             f_hi = _min(_residual(_F_EBERLY, sh, n0, r0, z1, 0.0, 0.0, u_hi), 0.0)
             u = _ridders(_F_EBERLY, sh, n0, r0, z1, 0.0, 0.0, u_lo, u_hi, f_lo, f_hi, 0.0,
-                         4e-16, ROOT_ITERATIONS)
+                         4e-16, _ROOT_IT)
             x0, x1 = r0 * y0 / (u + (r0 - 1.0)), y1 / u
             d = np.hypot(x0 - y0, x1 - y1)
         else:
@@ -545,7 +548,7 @@ def _nearest_d2(sh, x0, y0, t0, h):
     f_hi = _nearest_fdf(sh, x0, y0, hi)[0]
     if not (f_lo <= 0.0 and f_hi >= 0.0):
         return _golden_min(_F_DIST2, sh, x0, y0, 0.0, 0.0, 0.0, 1.0, t0 - h, t0 + h,
-                           GOLDEN_ITERATIONS)[1]
+                           _GOLDEN_IT)[1]
     t = t0
     for _ in range(TANGENT_ITERATIONS):
         f, df, _d2, scale = _nearest_fdf(sh, x0, y0, t)
@@ -719,7 +722,7 @@ def tangent_from(sh, jx, jy, cx, cy):
 def _ring_psi(sh, ox, oy, radius, cx, cy, base, lo, hi, flo, fhi):
     """The crossing in ``[lo, hi]`` (Ridders), as its angle about ``O`` from ``base``."""
     t = _ridders(_F_RING, sh, ox, oy, radius, cx, cy, lo, hi, flo, fhi, 1e-15, 4e-16,
-                 ROOT_ITERATIONS)
+                 _ROOT_IT)
     qx, qy = point(sh, t, cx, cy)
     return _wrap(np.arctan2(qy - oy, qx - ox) - base)
 
@@ -773,7 +776,7 @@ def _oval_ring_angle(sh, ox, oy, radius, cx, cy, branch, table):
             if g > 0.0 and g <= sgn * fp and g <= sgn * fn and g <= spread:
                 tk = -np.pi + h * k
                 tm, gm = _golden_min(_F_RING, sh, ox, oy, radius, cx, cy, sgn, tk - h, tk + h,
-                                     RING_GOLDEN_ITERATIONS)
+                                     _RING_GOLDEN_IT)
                 if gm <= 0.0:
                     fm = sgn * gm
                     psi = _ring_psi(sh, ox, oy, radius, cx, cy, base, tk - h, tm, fp, fm)

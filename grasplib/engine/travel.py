@@ -59,6 +59,7 @@ from .cases import (
     C_MAX_STEPS,
     C_MAX_TRAVEL,
     C_MAX_TURN,
+    SLIDE_ITERATIONS,
     evaluate,
     link2_at_angle,
     link2_normal_force,
@@ -117,9 +118,12 @@ _PHI1, _PHI2, _K1, _K2, _MU, _R, _XC, _L, _Y0, _ELBOW = range(10)
 # the case data A
 _U, _SIGMA, _PSX, _PSY, _YS, _ALPHA_S = range(6)
 
-_TS, _TK, _L2, _J2, _L1 = (int(c) for c in Case)
+# codes as numpy integers (and flags as numpy booleans): numba compiles a function once for
+# them, where it would compile it once per value of a literal int or bool argument
+_TS, _TK, _L2, _J2, _L1 = (np.int64(c) for c in Case)
 (_E_NONE, _E_SLIP, _E_PULL, _E_SEPARATE, _E_LIMIT, _E_TWO_POINT, _E_TO_L2, _E_TO_J2, _E_TO_TK,
- _E_SLID_OFF, _E_TO_L1, _E_WRAP_OK, _E_FOLD, _E_LOCK) = (int(e) for e in Event)
+ _E_SLID_OFF, _E_TO_L1, _E_WRAP_OK, _E_FOLD, _E_LOCK) = (np.int64(e) for e in Event)
+_NO, _YES = np.bool_(False), np.bool_(True)
 (_RUNNING, _ENVELOPING, _LINK1_WRAP, _NOT_ENVELOPING, _WRAP_FAILED, _LIMIT, _NO_CONTACT,
  _OUTSIDE, _SLID_OFF, _ESCAPED, _MAX_TRAVEL, _JAMMED, _LOCKED,
  _SOLVER_FAILURE) = (int(o) for o in Outcome)
@@ -477,7 +481,7 @@ def _pull(p, cfg, S, N, A, W, H, y, ev):
     sh = shape_of(p)
     for sigma in (1.0, -1.0):
         z_rest, ok_rest = solve_tip_slide_from_rest(p, y, ev[_R_ALPHA], sigma, derived)
-        z_cur, ok_cur = solve_tip_slide(p, y, z, sigma, derived)
+        z_cur, ok_cur = solve_tip_slide(p, y, z, sigma, derived, SLIDE_ITERATIONS)
         q1 = p[_PHI1] + z_cur[0]
         ok_cur = ok_cur and tip_slide_valid(sh, z_cur[2], q1, q1 + p[_PHI2] + z_cur[1],
                                             z_cur[3])
@@ -514,7 +518,7 @@ def _separate(p, cfg, S, N, A, W, H, y):
     y_at = p[_Y0] - ynew if math.isfinite(ynew) else y
     S[_Q1], S[_Q2] = q1, q2
     S[_ALPHA] = _NAN
-    _start_contact(p, cfg, S, N, A, W, H, kind, y_at, True)
+    _start_contact(p, cfg, S, N, A, W, H, kind, y_at, _YES)
 
 
 # -- the end of a branch ---------------------------------------------------------------------
@@ -612,7 +616,7 @@ def _snap_tip(p, cfg, S, N, A, W, H):
         _to_tip_slide(p, S, N, A, _z(p, qf, q2f, af, ff), sig)
     elif kind == 1:
         tx, ty = _tip(qf, q2f, l)
-        _two_point(p, cfg, N, qf, q2f, tx, ty, cy, False, qf)
+        _two_point(p, cfg, N, qf, q2f, tx, ty, cy, _NO, qf)
     elif kind == 2:
         S[_Q1], S[_Q2] = qf, q2f
         _enter_link2(p, S, N, A, qf, l)
@@ -681,13 +685,13 @@ def _snap_link2(p, cfg, S, N, A, W, H, q0):
     elif kind == 5:
         N[_OUTCOME] = _LIMIT
     elif kind == 2:  # the object in the crook: on joint 2 and on link 2
-        _two_point(p, cfg, N, qf, q2f, j2x, j2y, cy, False,
+        _two_point(p, cfg, N, qf, q2f, j2x, j2y, cy, _NO,
                    normal_at(sh, j2x, j2y, p[_XC], cy))
     elif kind == 0:
         _enter_link2(p, S, N, A, qf, sf)
     elif kind == 1:
         _two_point(p, cfg, N, qf, q2f, j2x + sf * np.cos(q2f), j2y + sf * np.sin(q2f), cy,
-                   True, qf)
+                   _YES, qf)
     elif kind == 3:
         _enter_joint2(p, S, N, A, qf)
     else:
@@ -871,7 +875,7 @@ def run_grasp(p, cfg, S, N, A, W, H):
     y0, kind = first_contact(p[_PHI1], p[_PHI2], shape_of(p), p[_XC], p[_L], np.inf)
     p[_Y0] = y0 if math.isfinite(y0) else 0.0
     N[_FIRST] = kind
-    _start_contact(p, cfg, S, N, A, W, H, kind, 0.0, False)
+    _start_contact(p, cfg, S, N, A, W, H, kind, 0.0, _NO)
     tol = cfg[C_EVENT_TOL] * p[_L]
     hmax = cfg[C_MAX_STEP] * p[_L]
     ev = np.empty(14)
