@@ -530,7 +530,8 @@ def test_installed_wheel_finds_the_caches_and_never_writes_into_site_packages(tm
     site = tmp_path / "site"
     subprocess.run([*pip, "install", "--no-deps", "--no-compile", "--target", str(site),
                     str(wheel)], check=True, timeout=120, capture_output=True)
-    (site / "grasplib" / "__pycache__").write_text("not a folder")  # no in-tree cache
+    for pkg in {f.parent for f in (site / "grasplib").rglob("*.py")}:  # every subpackage too
+        (pkg / "__pycache__").write_text("not a folder")  # no in-tree cache
     elsewhere, xdg, home = tmp_path / "elsewhere", tmp_path / "xdg", tmp_path / "home"
     for d in (elsewhere, xdg, home):
         d.mkdir()
