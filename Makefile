@@ -25,7 +25,7 @@ WARM := $(BIN)/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[book,test]"
+	$(BIN)/python -m pip install --quiet -e ".[book,test,physics]"
 	touch $(STAMP)
 
 book: $(STAMP)
