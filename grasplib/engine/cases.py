@@ -564,21 +564,36 @@ def link2_at_angle(p, y, q1):
 
 
 @jit
-def _link2_shape_state(p, y, s, t):
-    """Link 2 tangent to a general shape at boundary parameter ``t``, the contact at ``s``
-    from joint 2: residuals ``(|J2| - l) / l`` and the joint-1 balance times ``s``, and
-    ``(q1, q2)``."""
-    phi1, phi2, k1, k2, mu, _, xc, l, y0, _ = _params(p)
+def _link2_shape_at(p, y, t):
+    """The boundary point of parameter ``t`` and its normal angle (link 2's angle when it is
+    tangent there), with that angle's cosine and sine."""
     sh = shape_of(p)
-    cy = y0 - y
-    tx, ty = point(sh, t, xc, cy)
+    tx, ty = point(sh, t, p[6], p[8] - y)
     q2 = normal_angle(sh, t)
-    j2x, j2y = tx - s * np.cos(q2), ty - s * np.sin(q2)
+    return tx, ty, q2, np.cos(q2), np.sin(q2)
+
+
+@jit
+def _link2_shape_res(p, s, at):
+    """Residuals ``(|J2| - l) / l`` and the joint-1 balance times ``s`` of link 2 tangent at
+    the boundary point ``at`` (:func:`_link2_shape_at`) with the contact at ``s`` from joint
+    2, and ``(q1, q2)``."""
+    phi1, phi2, k1, k2, mu, _, _, l, _, _ = _params(p)
+    tx, ty, q2, c2, s2 = at
+    j2x, j2y = tx - s * c2, ty - s * s2
     q1 = np.arctan2(j2y, j2x)
     gamma = wrap(q2 - q1)
     th1, th2 = q1 - phi1, gamma - phi2
     lever = l * np.cos(gamma) + s + mu * l * np.sin(gamma)
     return ((np.hypot(j2x, j2y) - l) / l, (s * k1 * th1 - k2 * th2 * lever) / k2, q1, q2)
+
+
+@jit
+def _link2_shape_state(p, y, s, t):
+    """Link 2 tangent to a general shape at boundary parameter ``t``, the contact at ``s``
+    from joint 2: residuals ``(|J2| - l) / l`` and the joint-1 balance times ``s``, and
+    ``(q1, q2)``."""
+    return _link2_shape_res(p, s, _link2_shape_at(p, y, t))
 
 
 @jit
@@ -593,7 +608,8 @@ def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7
     f = np.empty(2)
     jac = np.empty((2, 2))
     for _ in range(maxit):
-        f0, f1, _, _ = _link2_shape_state(p, y, z[0], z[1])
+        at = _link2_shape_at(p, y, z[1])
+        f0, f1, _, _ = _link2_shape_res(p, z[0], at)
         f[0], f[1] = f0, f1
         conv = abs(f0) < tol and abs(f1) < tol
         if conv:
@@ -602,15 +618,11 @@ def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7
                                         1.0 if full else 0.5)
         if conv or not (math.isfinite(f0) and math.isfinite(f1)) or stalled:
             break
-        for k in range(2):
-            zk0, zk1 = z[0], z[1]
-            if k == 0:
-                zk0 = zk0 + eps
-            else:
-                zk1 = zk1 + eps
-            g0, g1, _, _ = _link2_shape_state(p, y, zk0, zk1)
-            jac[0, k] = (g0 - f0) / eps
-            jac[1, k] = (g1 - f1) / eps
+        # the columns: s moved (the boundary point is the same), then t moved
+        g0, g1, _, _ = _link2_shape_res(p, z[0] + eps, at)
+        jac[0, 0], jac[1, 0] = (g0 - f0) / eps, (g1 - f1) / eps
+        g0, g1, _, _ = _link2_shape_state(p, y, z[0], z[1] + eps)
+        jac[0, 1], jac[1, 1] = (g0 - f0) / eps, (g1 - f1) / eps
         det = np.linalg.det(jac) if np.all(np.isfinite(jac)) else _NAN
         if math.isfinite(det) and abs(det) > 1e-300:
             step = np.linalg.solve(jac, -f)
