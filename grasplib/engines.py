@@ -39,7 +39,11 @@ Which case the state is in follows one rule (:func:`read_case`):
   one ``joint2`` contact;
 * a tip is ``tip_stick`` while it moves (in the object's frame) less than ``Settings.stick``
   times the base's travel over the interval, else ``tip_slide``;
-* contacts on both links, not both at joint 2: two-point contact;
+* contacts on both links, not both at joint 2: two-point contact; so is a contact on link 1
+  alone right after one on link 2 or the tip (the last row with a contact): grasplib's
+  contact reaches link 1 from link 2 only through ``joint2``, and a row without it is one in
+  which link 2 hopped off (MuJoCo's sliding contacts touch in only some of the steps; at the
+  default settings a sliding link-2 contact misses 3-5 % of the rows);
 * no contact: ``'none'`` (a row grasplib never has: it jumps over a separation).
 
 The peak force is the largest resultant over the rows, except that in a row that ends the
@@ -137,13 +141,18 @@ class Settings:
         MuJoCo only: frictional-to-normal impedance ratio.
     noslip : int
         MuJoCo only: noslip iterations (a post-pass that removes the soft friction's creep).
+    base : {'slide', 'mocap'}
+        MuJoCo only: the base on a slide joint whose velocity is set (default), or a mocap
+        body moved by its position (the first probe's model: the contact solver then sees
+        the base at rest and the finger's material points as moving).
     slop : float
-        pymunk only: allowed overlap (``Space.collision_slop``).
+        pymunk only: allowed overlap (``Space.collision_slop``); the circle is made larger by
+        it, so that a contact holds this overlap (see :class:`_Pymunk`).
     """
 
     speed: float = 0.02
     dt: float = 1e-3
-    ramp: float = 0.5
+    ramp: float = 2.0
     link_mass: float = 0.01
     damping_ratio: float = 0.2
     link_radius: float = 0.0
@@ -157,7 +166,8 @@ class Settings:
     solref: float = 0.02
     impratio: float = 1.0
     noslip: int = 10
-    slop: float = 1e-5
+    base: str = "slide"
+    slop: float = 1e-4
 
     def __post_init__(self) -> None:
         for name in ("speed", "dt", "link_mass", "record_dy", "max_travel", "knife", "stick",
@@ -167,15 +177,17 @@ class Settings:
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
         if self.ramp < 0 or self.damping_ratio < 0 or self.link_radius < 0:
             raise ValueError("ramp, damping_ratio and link_radius must be >= 0")
+        if self.base not in ("slide", "mocap"):
+            raise ValueError(f"base must be 'slide' or 'mocap', got {self.base!r}")
         if self.speed * self.dt >= self.record_dy:
             raise ValueError("one step must move the base less than record_dy")
 
 
 #: pymunk's settings (see the module docstring and the tests for why).
-PYMUNK = Settings()
+PYMUNK = Settings(dt=2e-3)
 #: MuJoCo's settings: heavier links and softer contacts than pymunk's (with link mass 0.01 or
 #: a contact time constant of 0.002 s a loaded stuck tip creeps or hops off).
-MUJOCO = Settings(dt=2e-4, link_mass=0.1, link_radius=0.005, iterations=100, solref=0.02,
+MUJOCO = Settings(dt=2e-4, link_mass=0.1, link_radius=0.001, iterations=100, solref=0.02,
                   impratio=1.0, noslip=10)
 #: The default settings of each engine.
 DEFAULTS = {"pymunk": PYMUNK, "mujoco": MUJOCO}
@@ -256,7 +268,9 @@ class _Model:
 
     def _speed(self, t: float) -> float:
         s = self.settings
-        return s.speed if s.ramp <= 0 else s.speed * min(1.0, t / s.ramp)
+        if t >= s.ramp:
+            return s.speed
+        return 0.5 * s.speed * (1.0 - math.cos(math.pi * t / s.ramp))
 
 
 class _Pymunk(_Model):
@@ -288,7 +302,10 @@ class _Pymunk(_Model):
             seg.filter = pymunk.ShapeFilter(group=1)
             links.append(b)
             shapes.append(seg)
-        obj = pymunk.Circle(sp.static_body, r - s.link_radius, (x_c, y0))
+        # the circle overlaps the rest finger by the allowed slop: the contact then holds that
+        # overlap instead of sitting at zero, where a drift of 1e-10 l a step separates it (Chipmunk
+        # makes contacts only between overlapping shapes) and a loaded stuck tip flies off
+        obj = pymunk.Circle(sp.static_body, r - s.link_radius + s.slop, (x_c, y0))
         obj.friction, obj.elasticity = finger.mu, 0.0
         c1 = s.damping_ratio * 2 * math.sqrt(k1 * i1)
         c2 = s.damping_ratio * 2 * math.sqrt(k2 * i2)
@@ -307,11 +324,12 @@ class _Pymunk(_Model):
             base.velocity = (0.0, self._speed(self.t))
             sp.step(s.dt)
             self.t += s.dt
-            for i, body in enumerate(self.links):
-                body.each_arbiter(self._collect, i)
+            sp.static_body.each_arbiter(self._collect)
 
-    def _collect(self, arb, i: int) -> None:
-        j = arb.total_impulse  # on this body (each_arbiter puts its shape first)
+    def _collect(self, arb) -> None:
+        # each_arbiter puts the body's shape (the object) first; total_impulse acts on it
+        i = self.shapes.index(arb.shapes[1])
+        j = -arb.total_impulse  # on the link
         pts = arb.contact_point_set.points
         if not pts:
             return
@@ -340,8 +358,8 @@ _MJCF = """<mujoco>
   <worldbody>
     <geom name="object" type="sphere" size="{robj}" pos="{xc} {y0} 0" contype="0"
           conaffinity="1"/>
-    <body name="base">
-      <joint name="base" type="slide" axis="0 1 0" armature="1e6"/>
+    <body name="base" mocap="{mocap}">
+      {base_joint}
       <geom type="sphere" size="0.01" mass="1" contype="0" conaffinity="0"/>
       <body name="link1">
         <joint name="j1" type="hinge" axis="0 0 1" stiffness="{k1}" springref="{p1}"
@@ -373,7 +391,10 @@ class _Mujoco(_Model):
         p1, p2 = math.radians(finger.phi1), math.radians(finger.phi2)
         k1, k2 = finger.k_ratio, 1.0
         i1, i2 = _inertias(p1, p2, s.link_mass)
+        self.mocap = s.base == "mocap"
+        joint = '<joint name="base" type="slide" axis="0 1 0" armature="1e6"/>'
         xml = _MJCF.format(
+            mocap=str(self.mocap).lower(), base_joint="" if self.mocap else joint,
             dt=s.dt, impratio=s.impratio, noslip=int(s.noslip), iterations=int(s.iterations),
             mu=finger.mu, solref=s.solref, robj=r - s.link_radius, xc=x_c, y0=y0, k1=k1,
             k2=k2, p1=p1, p2=p2, c1=s.damping_ratio * 2 * math.sqrt(k1 * i1),
@@ -381,44 +402,53 @@ class _Mujoco(_Model):
             m=s.link_mass)
         self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
-        self.data.qpos[:] = (0.0, p1, p2)
+        self.data.qpos[:] = (p1, p2) if self.mocap else (0.0, p1, p2)
+        self._iq = 0 if self.mocap else 1  # index of joint 1 in qpos
         mujoco.mj_forward(self.model, self.data)
         g = self.model.geom
-        self.obj, self.gid = g("object").id, (g("link1").id, g("link2").id)
-        self._f6 = np.zeros(6)
+        self.obj = g("object").id
+        ids = (g("link1").id, g("link2").id)
+        self._link_of = {pair: i for i, gi in enumerate(ids)
+                         for pair in ((self.obj, gi), (gi, self.obj))}
         self.reset_sums()
 
     def advance(self, n: int) -> None:
-        mj, m, d, f6 = self.mj, self.model, self.data, self._f6
-        g1, g2 = self.gid
+        mj, m, d = self.mj, self.model, self.data
+        dt, link_of = m.opt.timestep, self._link_of
         for _ in range(n):
-            d.qvel[0] = self._speed(d.time)
+            if self.mocap:
+                d.mocap_pos[0, 1] += self._speed(d.time) * dt
+            else:
+                d.qvel[0] = self._speed(d.time)
             mj.mj_step(m, d)
-            for k in range(d.ncon):
-                c = d.contact[k]
-                a, b = int(c.geom1), int(c.geom2)
-                other = b if a == self.obj else a
-                i = 0 if other == g1 else 1 if other == g2 else -1
-                if i < 0:
+            nc = d.ncon
+            if not nc:
+                continue
+            con, ef = d.contact, d.efc_force
+            geom, frame, pos, adr = con.geom, con.frame, con.pos, con.efc_address
+            for k in range(nc):
+                a, b = geom[k]
+                i = link_of.get((int(a), int(b)), -1)
+                j = adr[k]  # the contact's force in its frame: normal, two tangents
+                if i < 0 or j < 0:  # not a link's contact, or not in the solver
                     continue
-                mj.mj_contactForce(m, d, k, f6)
-                fw = f6[:3] @ c.frame.reshape(3, 3)  # on geom2, from geom1
-                if other == a:
+                fw = ef[j] * frame[k, 0:3] + ef[j + 1] * frame[k, 3:6] + ef[j + 2] * frame[k, 6:9]
+                if b == self.obj:  # the force acts on geom2 (along the normal from geom1)
                     fw = -fw
-                w = math.hypot(fw[0], fw[1])
-                self.imp[i] += fw[:2] * m.opt.timestep
-                self.pimp[i] += w * m.opt.timestep * c.pos[:2]
-                self.wimp[i] += w * m.opt.timestep
+                w = math.hypot(fw[0], fw[1]) * dt
+                self.imp[i] += fw[:2] * dt
+                self.pimp[i] += w * pos[k, :2]
+                self.wimp[i] += w
                 self.hits[i] += 1
 
     @property
     def y(self) -> float:
-        return float(self.data.qpos[0])
+        return float(self.data.mocap_pos[0, 1] if self.mocap else self.data.qpos[0])
 
     @property
     def q(self) -> tuple[float, float]:
-        q1 = float(self.data.qpos[1])
-        return q1, q1 + float(self.data.qpos[2])
+        q1 = float(self.data.qpos[self._iq])
+        return q1, q1 + float(self.data.qpos[self._iq + 1])
 
 
 _MODELS = {"pymunk": _Pymunk, "mujoco": _Mujoco}
@@ -474,6 +504,7 @@ def _inner(ax: float, ay: float, q: float, cx: float, cy: float) -> float:
 # -- one grasp ------------------------------------------------------------------------------
 
 _TIP = (Case.TIP_STICK.label, Case.TIP_SLIDE.label)
+_ON_LINK2 = (Case.LINK2.label, *_TIP)
 #: A trace row: travel, link angles, contact point, force on each link, touches, tip (robot and
 #: world frames), engine units.
 _ROW_FIELDS = ("y", "q1", "q2", "px", "py", "f1x", "f1y", "f2x", "f2y", "touch1", "touch2",
@@ -530,7 +561,7 @@ def run(engine: str, finger: Finger, r: float, x_c: float,
     kt = float(series_stiffness(finger.k_ratio, 1.0))
     face = opts.limit
     n_per = max(1, int(round(s.record_dy / (s.speed * s.dt))))
-    outcome, first, y_lost = None, None, None
+    outcome, first, y_lost, last_case = None, None, None, None
     prev_tip_world = None
     while outcome is None:
         model.reset_sums()
@@ -561,6 +592,8 @@ def run(engine: str, finger: Finger, r: float, x_c: float,
         prev_tip_world = tip_world
         feet = (_foot(0.0, 0.0, q1, x_c, cy), _foot(j2x, j2y, q2, x_c, cy))
         case = read_case(touch, feet, slip, s.knife, s.stick)
+        if case == Case.LINK1.label and last_case in _ON_LINK2:
+            case = "two_point"  # link 2 hopped off for this interval (see the docstring)
         rows.append((y, q1, q2, px, py, *f_link.ravel(), *touch, tx, ty, *tip_world))
         cases.append(case)
         if not all(math.isfinite(v) for v in (y, q1, q2, fx, fy)):
@@ -568,6 +601,7 @@ def run(engine: str, finger: Finger, r: float, x_c: float,
             break
         if case != NONE_CASE:
             y_lost = None
+            last_case = case
             if first is None:
                 first = case
         f_r = math.hypot(fx, fy) / kt
