@@ -492,6 +492,7 @@ import json, sys, warnings
 from pathlib import Path
 warnings.simplefilter("always")                   # every warning shown, to count them
 import grasplib, grasplib.sweep as sw
+grasplib.engine.threads(1)  # the parallel variant would compile too (about 20 s more)
 site = Path(sys.argv[1]).resolve()
 assert Path(grasplib.__file__).resolve().is_relative_to(site), grasplib.__file__
 paths = [str(p) for p in sw.cache_paths("length")]

@@ -2,10 +2,10 @@
 
 A process killed while numba writes its cache, or a full disk, leaves truncated index
 (``.nbi``) and data (``.nbc``) files; numba's own loader then raises ``UnpicklingError`` on
-every later run. Here every cache file of every compiled grasplib module is truncated: the
-next run must warn once, give the same result, and leave a cache the run after it loads
-without a word. (No writable cache location at all: the installed-wheel test of
-test_hardening.py.)
+every later run. Here the cache files of the engine's batch entry points (the ones a run
+reads: their callees' code is linked into theirs) are truncated: the next run must warn once,
+give the same result, and leave a cache the run after it loads without a word. (No writable
+cache location at all: the installed-wheel test of test_hardening.py.)
 """
 
 from __future__ import annotations
@@ -69,7 +69,11 @@ def test_damaged_cache_is_discarded_and_rebuilt(tmp_path):
     sources = {_module(p.parent.relative_to(ROOT / "grasplib"), p.stem)
                for p in (ROOT / "grasplib").glob("**/*.py")}
     assert engine and engine <= modules and modules & sources <= compiled, (modules, compiled)
-    for p in cached:
+    # the files a run reads first are those of the batch entry points (the callees' code is
+    # linked into theirs): truncated, they must be discarded and rebuilt
+    entry = [p for p in cached if p.name.startswith(("travel.run_serial", "travel.run_parallel"))]
+    assert entry, cached
+    for p in entry:
         p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])
     got, warned, err = _run(pkg, home)
     assert got == want
