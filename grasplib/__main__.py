@@ -101,6 +101,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_engines(args: argparse.Namespace) -> int:
+    from . import engines as E
+
+    args.engine = list(dict.fromkeys(args.engine or E.ENGINES))
+    missing = [e for e, v in E.versions().items() if v == "absent" and e in args.engine]
+    if missing:
+        raise UsageError(f"{', '.join(missing)} not installed: pip install -e \".[physics]\"")
+    if not 1 <= args.jobs <= 4096:
+        raise UsageError(f"--jobs must be an integer in [1, 4096], got {args.jobs}")
+    if args.limit is not None and args.limit < 1:
+        raise UsageError(f"--limit must be a positive integer, got {args.limit}")
+    out = _writable_output("--out", Path(args.out) if args.out else E.default_set_path())
+    arrays = E.run_set(out, engines=tuple(args.engine), jobs=args.jobs, limit=args.limit,
+                       progress=not args.no_progress)
+    meta = json.loads(str(arrays["meta"]))
+    n = meta["n_grasps"]
+    parts = [f"{e} {meta['cpu_seconds'][e]:.0f} s" for e in args.engine]
+    agree = [f"{e} {int((arrays[f'{e}_success'] == arrays['grasplib_success']).sum())}/{n}"
+             for e in args.engine]
+    print(f"engines set: {n} grasps; CPU {', '.join(parts)}; success/failure as grasplib: "
+          f"{', '.join(agree)}; {meta['wall_seconds_last_run']:.0f} s wall -> {out}")
+    return 0
+
+
 def _cmd_design(args: argparse.Namespace) -> int:
     from .design import DEFAULT_MIN_TRAVEL, Task, optimise
 
@@ -176,6 +200,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default=None, help="output .npz (default data/sweep_<kind>.npz)")
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("engines", help="the designed set in the physics engines (cached)",
+                       description="Simulate the designed set (designs A-F at k1/k2 0.1 and "
+                       "design A at 1 and 10, r 0.1, 0.5, 0.9, offsets every 0.05 l) in pymunk "
+                       "and MuJoCo (grasplib.engines; needs the physics extra) and save each "
+                       "grasp's outcome, first contact, travel and peak forces with their "
+                       "provenance (default data/engines_set.npz). An interrupted run resumes.")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--out", default=None, help="output .npz (default data/engines_set.npz)")
+    p.add_argument("--engine", action="append", choices=["pymunk", "mujoco"], default=None,
+                   help="only this engine (repeatable; default both)")
+    p.add_argument("--limit", type=int, default=None,
+                   help="only the first N grasps of the set (a smoke test)")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    p.set_defaults(func=_cmd_engines)
 
     p = sub.add_parser("design", help="optimise a gripper for a task (rest angles, k1/k2)",
                        description="Search phi1, phi2 and k1/k2 for the design that grasps the "

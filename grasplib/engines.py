@@ -48,9 +48,9 @@ Which case the state is in follows one rule (:func:`read_case`):
 
 The peak force is the largest resultant over the rows, except that in a row that ends the
 grasp by a new contact (two-point contact, link-1 contact) only the links that touched in the
-row before count: grasplib decides at the onset of that contact, where its force is zero, and
-the engine's onset is an impact spread over one interval. The peak "after breakaway" leaves
-the ``tip_stick`` rows out (as ``Grasp.max_force_free``).
+row before count (none in a first row): grasplib decides at the onset of that contact, where
+its force is zero, and the engine's onset is an impact spread over one interval. The peak
+"after breakaway" leaves the ``tip_stick`` rows out (as ``Grasp.max_force_free``).
 
 The outcome comes from grasplib's own rules (:mod:`grasplib.contact`), called on the engine's
 state at the engine's decision moment, in grasplib's order of precedence (the deflection limit
@@ -93,7 +93,8 @@ from .geometry import Finger, first_contact, series_stiffness
 from .simulate import SUCCESS_OUTCOMES, History, Options
 
 __all__ = ["ENGINES", "Settings", "PYMUNK", "MUJOCO", "DEFAULTS", "EngineGrasp", "run",
-           "run_pymunk", "run_mujoco", "read_case", "versions"]
+           "run_pymunk", "run_mujoco", "read_case", "versions", "SET_FIELDS", "designed_set",
+           "set_provenance", "run_set", "load_set", "default_set_path"]
 
 #: The engines, by name.
 ENGINES = ("pymunk", "mujoco")
@@ -673,8 +674,8 @@ def _result(engine, finger, r, x_c, outcome, first, rows, labels, y0, s, opts, c
     # the peak: in a row that ends the grasp by a new contact, the force of the links that
     # touched in the row before (the new contact's onset is an impact of one interval)
     peak = f_r.copy()
-    if outcome in _NEW_CONTACT and y.size > 1:
-        w1, w2 = t1[-2] > 0, t2[-2] > 0
+    if outcome in _NEW_CONTACT and y.size:
+        w1, w2 = (t1[-2] > 0, t2[-2] > 0) if y.size > 1 else (False, False)
         peak[-1] = math.hypot(w1 * f1x[-1] + w2 * f2x[-1], w1 * f1y[-1] + w2 * f2y[-1]) / kt
     free = case != Case.TIP_STICK.label
     return EngineGrasp(
@@ -699,3 +700,228 @@ def run_mujoco(finger: Finger, r: float, x_c: float, settings: Settings | None =
     """:func:`run` in MuJoCo."""
     return run("mujoco", finger, r, x_c, settings, options)
 
+
+
+# -- the designed set -----------------------------------------------------------------------
+
+#: The designed set: Tables 3-4's designs A-F at k1/k2 = 0.1 and design A at k1/k2 = 1 and 10,
+#: at these radii (``l``), every :data:`SET_DX` of offset over the grasp range's offsets
+#: (:func:`grasplib.geometry.offsets`: 0 to ``x_box + r``).
+SET_DESIGNS = ("A", "B", "C", "D", "E", "F")
+SET_RADII = (0.1, 0.5, 0.9)
+SET_DX = 0.05
+SET_EXTRA_K = (1.0, 10.0)
+SET_FORMAT = 1
+#: Per-grasp results of each engine in a set file (``<engine>_<field>``), and grasplib's
+#: (``grasplib_<field>``): outcome and first-contact codes (:class:`grasplib.codes.Outcome`,
+#: :class:`~grasplib.codes.ContactKind`), success, travel at the decision (``l``), peak
+#: resultant over the grasp and after breakaway (``f_R l / k_T``), travel to which the tip
+#: read stuck from first contact (``l``; NaN without a stuck start), the tip's travel on the
+#: object at half grasplib's stuck travel (``l``; NaN where grasplib does not start stuck) and
+#: the process time of the run (s).
+SET_FIELDS = ("outcome", "first", "success", "y_end", "max_force", "max_force_free",
+              "stuck_y", "tip_moved_half", "cpu")
+
+
+def designed_set() -> list[tuple[str, float, float, float, float, float]]:
+    """The grasps of the designed set: ``(design, phi1, phi2, k_ratio, r, x_c)`` each."""
+    from .geometry import bounding_box, offsets
+    from .tables import CONFIGURATIONS
+
+    cells = [(d, 0.1, r) for d in SET_DESIGNS for r in SET_RADII]
+    cells += [("A", k, r) for k in SET_EXTRA_K for r in SET_RADII]
+    out = []
+    for design, k, r in cells:
+        p1, p2 = CONFIGURATIONS[design]
+        x_box, _ = bounding_box(p1, p2)
+        out += [(design, p1, p2, k, r, float(x)) for x in offsets(x_box, r, SET_DX)]
+    return out
+
+
+def _stuck_y(g) -> float:
+    """Travel to which a trace reads ``tip_stick`` from its first row (NaN if it does not)."""
+    h = g.history
+    if len(h) == 0 or h.case[0] != Case.TIP_STICK.label:
+        return math.nan
+    off = np.flatnonzero(h.case != Case.TIP_STICK.label)
+    return float(h.y[off[0] - 1] if off.size else h.y[-1])
+
+
+def _grasp_row(g, stuck=None) -> dict:
+    """The set fields of a grasplib or engine grasp; ``stuck`` grasplib's stuck travel."""
+    from .geometry import CONTACT_KINDS
+
+    row = {"outcome": int(Outcome[g.outcome.upper()]),
+           "first": CONTACT_KINDS.index(g.first_contact), "success": bool(g.success),
+           "y_end": float(g.y_end), "max_force": float(g.max_force),
+           "max_force_free": float(g.max_force_free), "stuck_y": _stuck_y(g),
+           "tip_moved_half": math.nan, "cpu": float(getattr(g, "cpu", 0.0))}
+    if stuck is not None and math.isfinite(stuck) and len(g.history):
+        i = int(np.argmin(np.abs(g.history.y - 0.5 * stuck)))
+        row["tip_moved_half"] = float(np.hypot(*(g.tip_world[i] - g.tip_world[0])))
+    return row
+
+
+def default_set_path():
+    """Where the designed set is written by default: ``data/engines_set.npz`` of a source
+    checkout, else ``engines_set.npz`` in the user cache directory (as the sweeps)."""
+    from .sweep import DATA_DIR, user_cache_dir
+
+    in_checkout = (DATA_DIR.parent / "pyproject.toml").is_file() and DATA_DIR.is_dir()
+    return (DATA_DIR if in_checkout else user_cache_dir()) / "engines_set.npz"
+
+
+def _set_task(task: tuple) -> tuple[int, str, dict]:
+    """One grasp of the set in one engine (``engine`` None: grasplib); a worker's job."""
+    from .simulate import simulate
+
+    i, engine, p1, p2, k, r, x_c, settings = task
+    f = Finger(p1, p2, k)
+    g = simulate(f, r, x_c)
+    if engine is None:
+        return i, "grasplib", _grasp_row(g)
+    e = run(engine, f, r, x_c, settings=Settings(**settings))
+    return i, engine, _grasp_row(e, stuck=_stuck_y(g))
+
+
+def _file_digest(path) -> str:
+    import hashlib
+    from pathlib import Path
+
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def set_provenance(engines: tuple[str, ...] = ENGINES,
+                   settings: dict[str, Settings] | None = None) -> dict:
+    """What a set file's numbers depend on: this module's and the solver's source hashes, the
+    versions of the engines, grasplib, numpy and Python, each engine's settings, the options
+    and the set's definition (JSON-ready)."""
+    import platform
+    from dataclasses import asdict
+
+    from . import __version__
+    from .sweep import source_hash
+
+    settings = settings or DEFAULTS
+    return {
+        "format": SET_FORMAT, "engines_sha256": _file_digest(__file__),
+        "solver_sha256": source_hash(), "grasplib": __version__, "numpy": np.__version__,
+        "python": platform.python_version(), "versions": versions(),
+        "engines": list(engines), "settings": {e: asdict(settings[e]) for e in engines},
+        "options": asdict(Options()),
+        "set": {"designs": list(SET_DESIGNS), "radii": list(SET_RADII), "dx": SET_DX,
+                "extra_k": list(SET_EXTRA_K), "k": 0.1, "mu": 2.0},
+    }
+
+
+def run_set(out, engines: tuple[str, ...] = ENGINES, jobs: int = 2, limit: int | None = None,
+            settings: dict[str, Settings] | None = None, progress: bool = True) -> dict:
+    """Compute the designed set in each engine (and grasplib) and write it to ``out`` (npz).
+
+    Runs on ``jobs`` worker processes (1: in this process). Finished grasps are appended to
+    ``<out>.partial.jsonl`` as they come; a rerun with the same provenance resumes from it (a
+    different provenance starts afresh). ``limit`` keeps the first ``limit`` grasps of the set
+    (a smoke test). Returns the arrays written (``meta``: the provenance as JSON, with the
+    process and wall times).
+    """
+    import json
+    import sys
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+    from pathlib import Path
+
+    from .simulate import simulate_batch
+
+    out = Path(out)
+    settings = {e: (settings or DEFAULTS).get(e, DEFAULTS[e]) for e in engines}
+    grasps = designed_set()[:limit]
+    meta = set_provenance(engines, settings)
+    meta["n_grasps"] = len(grasps)
+    partial = out.with_name(out.name.removesuffix(".npz") + ".partial.jsonl")
+    done: dict[tuple[int, str], dict] = {}
+    if partial.exists():
+        lines = partial.read_text().splitlines()
+        if lines and json.loads(lines[0]) == meta:
+            for line in lines[1:]:
+                try:
+                    i, name, row = json.loads(line)
+                except ValueError:  # a line cut short by an interruption
+                    continue
+                done[i, name] = row
+    if not done:
+        partial.parent.mkdir(parents=True, exist_ok=True)
+        partial.write_text(json.dumps(meta) + "\n")
+    tasks = []
+    for i, (_, p1, p2, k, r, x_c) in enumerate(grasps):
+        for name in (None, *engines):
+            if (i, name or "grasplib") not in done:
+                tasks.append((i, name, p1, p2, k, r, x_c,
+                              None if name is None else _asdict(settings[name])))
+    # longest first: a run's cost grows with the travel (grasplib's, as the estimate) and a
+    # MuJoCo step costs about as much as pymunk's, at a tenth of the time step
+    travel = simulate_batch(*np.array([g[1:] for g in grasps]).T[:3], 2.0,
+                            *np.array([g[4:] for g in grasps]).T).y_end if grasps else []
+    cost = {None: 0.0, "pymunk": 1.0, "mujoco": 10.0}
+    tasks.sort(key=lambda t: -cost.get(t[1], 1.0) * (travel[t[0]] + 0.05))
+    t0, c0 = time.time(), time.process_time()
+    n_all = len(tasks)
+
+    def record(res):
+        i, name, row = res
+        done[i, name] = row
+        with partial.open("a") as fh:
+            fh.write(json.dumps([i, name, row]) + "\n")
+        if progress:
+            print(f"\rengines set: {len(done)} of {len(grasps) * (len(engines) + 1)} runs, "
+                  f"{time.time() - t0:.0f} s", end="", file=sys.stderr, flush=True)
+
+    if jobs <= 1 or n_all <= 1:
+        for t in tasks:
+            record(_set_task(t))
+    else:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as ex:
+            for fut in as_completed([ex.submit(_set_task, t) for t in tasks]):
+                record(fut.result())
+    if progress:
+        print(file=sys.stderr)
+    n = len(grasps)
+    arrays: dict[str, np.ndarray] = {
+        "design": np.array([g[0] for g in grasps]),
+        **{k: np.array([g[j + 1] for g in grasps], dtype=float)
+           for j, k in enumerate(("phi1", "phi2", "k_ratio", "r", "x_c"))},
+    }
+    dtypes = {"outcome": np.int8, "first": np.int8, "success": bool}
+    for name in ("grasplib", *engines):
+        for fld in SET_FIELDS:
+            arrays[f"{name}_{fld}"] = np.array([done[i, name][fld] for i in range(n)],
+                                               dtype=dtypes.get(fld, float))
+    meta["cpu_seconds"] = {name: float(arrays[f"{name}_cpu"].sum()) for name in engines}
+    meta["wall_seconds_last_run"] = time.time() - t0
+    meta["parent_cpu_seconds_last_run"] = time.process_time() - c0
+    meta["jobs"] = jobs
+    arrays["meta"] = np.array(json.dumps(meta))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(out.name + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    tmp.replace(out)
+    partial.unlink(missing_ok=True)
+    return arrays
+
+
+def _asdict(s: Settings) -> dict:
+    from dataclasses import asdict
+
+    return asdict(s)
+
+
+def load_set(path) -> tuple[dict[str, np.ndarray], dict]:
+    """A set file's arrays and its provenance; ``meta['stale']`` lists what differs from the
+    current provenance (``engines_sha256``, ``versions``, ...; empty: current)."""
+    import json
+
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files if k != "meta"}
+        meta = json.loads(str(z["meta"]))
+    now = set_provenance(tuple(meta.get("engines", ENGINES)))
+    meta["stale"] = [k for k in now if meta.get(k) != now[k]]
+    return arrays, meta

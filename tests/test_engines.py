@@ -174,3 +174,28 @@ def test_versions_and_core_imports():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_designed_set_and_cli(tmp_path):
+    """The set's definition, and ``python -m grasplib engines`` on its first grasps: one file
+    with each engine's and grasplib's fields and the provenance, current when loaded."""
+    from grasplib.__main__ import main
+
+    grasps = E.designed_set()
+    assert len(grasps) == 831
+    assert {g[0] for g in grasps} == set("ABCDEF")
+    assert {(g[3], g[4]) for g in grasps if g[0] == "A"} == {
+        (k, r) for k in (0.1, 1.0, 10.0) for r in (0.1, 0.5, 0.9)}
+    out = tmp_path / "set.npz"
+    assert main(["engines", "--limit", "2", "--jobs", "1", "--out", str(out),
+                 "--no-progress"]) == 0
+    arrays, meta = E.load_set(out)
+    assert meta["stale"] == [] and meta["n_grasps"] == 2
+    assert set(meta["versions"]) == set(ENGINES)
+    for name in ("grasplib", *ENGINES):
+        for fld in E.SET_FIELDS:
+            assert arrays[f"{name}_{fld}"].shape == (2,)
+    np.testing.assert_array_equal(arrays["x_c"], [0.0, 0.05])
+    for name in ENGINES:  # design A, r 0.1 at x_c 0 and 0.05: link-1 contacts, wrapped
+        np.testing.assert_array_equal(arrays[f"{name}_outcome"], arrays["grasplib_outcome"])
+    assert not (tmp_path / "set.partial.jsonl").exists()
