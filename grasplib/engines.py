@@ -39,7 +39,9 @@ Which case the state is in follows one rule (:func:`read_case`):
   one ``joint2`` contact;
 * a tip is ``tip_stick`` while it moves (in the object's frame) less than ``Settings.stick``
   times the base's travel over the interval, else ``tip_slide``;
-* contacts on both links, not both at joint 2: two-point contact; so is a contact on link 1
+* contacts on both links, neither at joint 2: two-point contact (a link that touches only at
+  its joint-2 end, beside a contact of the other link, is that other link's contact near joint
+  2: two-point contact begins ``knife`` from joint 2); so is a contact on link 1
   alone right after one on link 2 or the tip (the last row with a contact): grasplib's
   contact reaches link 1 from link 2 only through ``joint2``, and a row without it is one in
   which link 2 hopped off (MuJoCo's sliding contacts touch in only some of the steps; at the
@@ -479,7 +481,14 @@ def read_case(touch: tuple[bool, bool], s: tuple[float, float], tip_slip: float,
     """
     at_j2 = (touch[0] and s[0] > 1.0 - knife, touch[1] and s[1] < knife)
     if touch[0] and touch[1]:
-        return Case.JOINT2.label if all(at_j2) else "two_point"
+        if all(at_j2):
+            return Case.JOINT2.label
+        if not any(at_j2):
+            return "two_point"
+        # one link touches only at its joint-2 end: the contact is the other link's, near
+        # joint 2 (a circle tangent to link 1 at 0.01 l from joint 2 clears the end of link 2
+        # by only 0.01**2 / 2r, less than pymunk's overlap)
+        touch = (not at_j2[0], not at_j2[1])
     if touch[0]:
         return Case.JOINT2.label if at_j2[0] else Case.LINK1.label
     if touch[1]:

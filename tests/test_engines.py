@@ -152,7 +152,9 @@ def test_read_case_rule():
     assert rc((False, True), (1.0, 1.0), 0.2, k, st) == "tip_slide"
     assert rc((True, True), (1.0, 0.0), 0.0, k, st) == "joint2"     # the rounded corner
     assert rc((True, True), (0.5, 0.7), 0.0, k, st) == "two_point"
-    assert rc((True, True), (1.0, 0.7), 0.0, k, st) == "two_point"
+    assert rc((True, True), (0.99, 0.0), 0.0, k, st) == "link1"     # link 2 only at its end
+    assert rc((True, True), (1.0, 0.7), 0.0, k, st) == "link2"      # link 1 only at its end
+    assert rc((True, True), (1.0, 0.999), 0.0, k, st) == "tip_stick"
 
 
 def test_settings_checked():
