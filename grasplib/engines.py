@@ -130,7 +130,7 @@ class Settings:
         Distance from joint 2 or the tip within which a contact reads as that vertex.
     stick : float
         A tip whose travel on the object is below ``stick`` times the base's travel over a
-        row's interval reads as stuck.
+        row's interval (at least ``record_dy / 2``) reads as stuck.
     lost_dy : float
         Travel without contact (finger back within 0.5 degrees of rest) after which a
         separation is final when no contact is left below.
@@ -596,7 +596,7 @@ def run(engine: str, finger: Finger, r: float, x_c: float,
         if prev_tip_world is None:
             slip = 0.0
         else:
-            dy = max(y - y_before, 1e-300)
+            dy = max(y - y_before, 0.5 * s.record_dy)  # rows of the speed ramp are short
             slip = math.hypot(tip_world[0] - prev_tip_world[0],
                               tip_world[1] - prev_tip_world[1]) / dy
         prev_tip_world = tip_world
@@ -721,13 +721,14 @@ SET_RADII = (0.1, 0.5, 0.9)
 SET_DX = 0.05
 SET_EXTRA_K = (1.0, 10.0)
 SET_FORMAT = 1
-#: Per-grasp results of each engine in a set file (``<engine>_<field>``), and grasplib's
-#: (``grasplib_<field>``): outcome and first-contact codes (:class:`grasplib.codes.Outcome`,
+#: Per-grasp results in a set file, ``<name>_<field>`` for each engine, grasplib
+#: (``grasplib``) and grasplib with ``Options(breakaway='continue')`` (``grasplib_continue``):
+#: outcome and first-contact codes (:class:`grasplib.codes.Outcome`,
 #: :class:`~grasplib.codes.ContactKind`), success, travel at the decision (``l``), peak
-#: resultant over the grasp and after breakaway (``f_R l / k_T``), travel to which the tip
-#: read stuck from first contact (``l``; NaN without a stuck start), the tip's travel on the
-#: object at half grasplib's stuck travel (``l``; NaN where grasplib does not start stuck) and
-#: the process time of the run (s).
+#: resultant over the grasp and after breakaway (``f_R l / k_T``), how long the tip stays
+#: stuck from first contact (``l``, see :func:`_stuck_y`; NaN without a tip contact), the
+#: tip's travel on the object at half grasplib's stuck travel (``l``; NaN where grasplib does
+#: not start stuck) and the process time of the run (s).
 SET_FIELDS = ("outcome", "first", "success", "y_end", "max_force", "max_force_free",
               "stuck_y", "tip_moved_half", "cpu")
 
@@ -747,13 +748,27 @@ def designed_set() -> list[tuple[str, float, float, float, float, float]]:
     return out
 
 
+#: A stuck tip is kept while it has moved less than this on the object (``l``).
+KEEP_TOL = 0.003
+
+
 def _stuck_y(g) -> float:
-    """Travel to which a trace reads ``tip_stick`` from its first row (NaN if it does not)."""
+    """How long the tip stays stuck from first contact (``l`` of travel; NaN without a tip
+    contact at first contact): grasplib's ``tip_stick`` rows; in an engine, the tip rows
+    until the tip has moved :data:`KEEP_TOL` on the object from where it first touched."""
     h = g.history
-    if len(h) == 0 or h.case[0] != Case.TIP_STICK.label:
+    if len(h) == 0:
         return math.nan
-    off = np.flatnonzero(h.case != Case.TIP_STICK.label)
-    return float(h.y[off[0] - 1] if off.size else h.y[-1])
+    if not isinstance(g, EngineGrasp):
+        if h.case[0] != Case.TIP_STICK.label:
+            return math.nan
+        off = np.flatnonzero(h.case != Case.TIP_STICK.label)
+        return float(h.y[off[0] - 1] if off.size else h.y[-1])
+    if h.case[0] not in _TIP:
+        return math.nan
+    moved = np.hypot(*(g.tip_world - g.tip_world[0]).T)
+    off = np.flatnonzero(~np.isin(h.case, _TIP) | (moved >= KEEP_TOL))
+    return float(h.y[max(off[0] - 1, 0)] if off.size else h.y[-1])
 
 
 def _grasp_row(g, stuck=None) -> dict:
@@ -789,6 +804,8 @@ def _set_task(task: tuple) -> tuple[int, str, dict]:
     g = simulate(f, r, x_c)
     if engine is None:
         return i, "grasplib", _grasp_row(g)
+    if engine == "grasplib_continue":
+        return i, engine, _grasp_row(simulate(f, r, x_c, Options(breakaway="continue")))
     e = run(engine, f, r, x_c, settings=Settings(**settings))
     return i, engine, _grasp_row(e, stuck=_stuck_y(g))
 
@@ -862,15 +879,15 @@ def run_set(out, engines: tuple[str, ...] = ENGINES, jobs: int = 2, limit: int |
         partial.write_text(json.dumps(meta) + "\n")
     tasks = []
     for i, (_, p1, p2, k, r, x_c) in enumerate(grasps):
-        for name in (None, *engines):
+        for name in (None, "grasplib_continue", *engines):
             if (i, name or "grasplib") not in done:
                 tasks.append((i, name, p1, p2, k, r, x_c,
-                              None if name is None else _asdict(settings[name])))
+                              _asdict(settings[name]) if name in settings else None))
     # longest first: a run's cost grows with the travel (grasplib's, as the estimate) and a
     # MuJoCo step costs about as much as pymunk's, at a tenth of the time step
     travel = simulate_batch(*np.array([g[1:] for g in grasps]).T[:3], 2.0,
                             *np.array([g[4:] for g in grasps]).T).y_end if grasps else []
-    cost = {None: 0.0, "pymunk": 1.0, "mujoco": 10.0}
+    cost = {None: 0.0, "grasplib_continue": 0.0, "pymunk": 1.0, "mujoco": 10.0}
     tasks.sort(key=lambda t: -cost.get(t[1], 1.0) * (travel[t[0]] + 0.05))
     t0, c0 = time.time(), time.process_time()
     n_all = len(tasks)
@@ -881,7 +898,7 @@ def run_set(out, engines: tuple[str, ...] = ENGINES, jobs: int = 2, limit: int |
         with partial.open("a") as fh:
             fh.write(json.dumps([i, name, row]) + "\n")
         if progress:
-            print(f"\rengines set: {len(done)} of {len(grasps) * (len(engines) + 1)} runs, "
+            print(f"\rengines set: {len(done)} of {len(grasps) * (len(engines) + 2)} runs, "
                   f"{time.time() - t0:.0f} s", end="", file=sys.stderr, flush=True)
 
     if jobs <= 1 or n_all <= 1:
@@ -900,7 +917,7 @@ def run_set(out, engines: tuple[str, ...] = ENGINES, jobs: int = 2, limit: int |
            for j, k in enumerate(("phi1", "phi2", "k_ratio", "r", "x_c"))},
     }
     dtypes = {"outcome": np.int8, "first": np.int8, "success": bool}
-    for name in ("grasplib", *engines):
+    for name in ("grasplib", "grasplib_continue", *engines):
         for fld in SET_FIELDS:
             arrays[f"{name}_{fld}"] = np.array([done[i, name][fld] for i in range(n)],
                                                dtype=dtypes.get(fld, float))
