@@ -951,3 +951,104 @@ def load_set(path) -> tuple[dict[str, np.ndarray], dict]:
     now = set_provenance(tuple(meta.get("engines", ENGINES)))
     meta["stale"] = [k for k in now if meta.get(k) != now[k]]
     return arrays, meta
+
+
+# -- convergence ----------------------------------------------------------------------------
+
+#: The numerical variants of the convergence check: each halves or doubles one setting of an
+#: engine's defaults ("stiffer contact": MuJoCo's time constant halved; pymunk's contacts are
+#: rigid, its allowed overlap is halved).
+VARIANTS = ("slower base", "smaller step", "less damping", "more iterations",
+            "stiffer contact")
+
+
+def variant(engine: str, name: str, base: Settings | None = None) -> Settings:
+    """The settings of a convergence variant (:data:`VARIANTS`, or ``'default'``)."""
+    from dataclasses import replace
+
+    s = base or DEFAULTS[engine]
+    changes = {
+        "default": {},
+        "slower base": {"speed": s.speed / 2},
+        "smaller step": {"dt": s.dt / 2},
+        "less damping": {"damping_ratio": s.damping_ratio / 2},
+        "more iterations": {"iterations": 2 * s.iterations, "noslip": 2 * s.noslip},
+        "stiffer contact": ({"solref": s.solref / 2} if engine == "mujoco"
+                            else {"slop": s.slop / 2}),
+    }
+    if name not in changes:
+        raise ValueError(f"variant must be 'default' or one of {VARIANTS}, got {name!r}")
+    return replace(s, **changes[name])
+
+
+def convergence_subset(n: int = 30) -> list[tuple]:
+    """About ``n`` grasps of the designed set, of every kind: per pair (first contact,
+    outcome) of grasplib's that an engine runs, grasps spread over their travel (shortest
+    first within a kind's share)."""
+    from .simulate import simulate_batch
+
+    grasps = designed_set()
+    a = np.array([g[1:] for g in grasps])
+    res = simulate_batch(a[:, 0], a[:, 1], a[:, 2], 2.0, a[:, 3], a[:, 4])
+    kinds: dict[tuple[int, int], list[int]] = {}
+    for i, (fc, oc) in enumerate(zip(res.first_contact, res.outcome, strict=True)):
+        if fc not in (ContactKind.NONE, ContactKind.OUTSIDE):
+            kinds.setdefault((int(fc), int(oc)), []).append(i)
+    per = max(1, -(-n // len(kinds)))
+    pick = []
+    for key in sorted(kinds):
+        idx = sorted(kinds[key], key=lambda i: res.y_end[i])
+        take = np.unique(np.linspace(0, len(idx) - 1, min(per, len(idx))).round().astype(int))
+        pick += [idx[t] for t in take]
+    return [grasps[i] for i in sorted(pick)]
+
+
+def _variant_task(task: tuple) -> tuple:
+    i, engine, name, (design, p1, p2, k, r, x_c) = task
+    e = run(engine, Finger(p1, p2, k), r, x_c, settings=variant(engine, name))
+    g_stuck = _stuck_y(__import__("grasplib").simulate(Finger(p1, p2, k), r, x_c))
+    return i, engine, name, _grasp_row(e, stuck=g_stuck)
+
+
+def convergence(grasps: list[tuple] | None = None, engines: tuple[str, ...] = ENGINES,
+                variants: tuple[str, ...] = ("default", *VARIANTS), jobs: int = 2,
+                progress: bool = True) -> dict:
+    """Each grasp in each engine at each variant of its settings.
+
+    Returns ``{(engine, variant): {field: array over grasps}}`` with :data:`SET_FIELDS` and
+    ``'grasps'``. A number that moves between variants is not converged: the second opinion
+    reports only what stays put.
+    """
+    import sys
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from multiprocessing import get_context
+
+    grasps = convergence_subset() if grasps is None else list(grasps)
+    tasks = [(i, e, v, g) for i, g in enumerate(grasps) for e in engines for v in variants]
+    rows: dict[tuple, dict] = {}
+    t0 = time.time()
+
+    def record(res):
+        i, e, v, row = res
+        rows[i, e, v] = row
+        if progress:
+            print(f"\rconvergence: {len(rows)} of {len(tasks)} runs, {time.time() - t0:.0f} s",
+                  end="", file=sys.stderr, flush=True)
+
+    tasks.sort(key=lambda t: -(10.0 if t[1] == "mujoco" else 1.0))
+    if jobs <= 1:
+        for t in tasks:
+            record(_variant_task(t))
+    else:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as ex:
+            for fut in as_completed([ex.submit(_variant_task, t) for t in tasks]):
+                record(fut.result())
+    if progress:
+        print(file=sys.stderr)
+    out = {}
+    for e in engines:
+        for v in variants:
+            out[e, v] = {f: np.array([rows[i, e, v][f] for i in range(len(grasps))])
+                         for f in SET_FIELDS}
+            out[e, v]["grasps"] = grasps
+    return out

@@ -201,3 +201,20 @@ def test_designed_set_and_cli(tmp_path):
     for name in ENGINES:  # design A, r 0.1 at x_c 0 and 0.05: link-1 contacts, wrapped
         np.testing.assert_array_equal(arrays[f"{name}_outcome"], arrays["grasplib_outcome"])
     assert not (tmp_path / "set.partial.jsonl").exists()
+
+
+def test_convergence_variants():
+    """Each variant changes one setting of the defaults (halved or doubled)."""
+    for eng in ENGINES:
+        d = E.DEFAULTS[eng]
+        assert E.variant(eng, "default") == d
+        assert E.variant(eng, "slower base").speed == d.speed / 2
+        assert E.variant(eng, "smaller step").dt == d.dt / 2
+        assert E.variant(eng, "less damping").damping_ratio == d.damping_ratio / 2
+        assert E.variant(eng, "more iterations").iterations == 2 * d.iterations
+    assert E.variant("mujoco", "stiffer contact").solref == E.MUJOCO.solref / 2
+    assert E.variant("pymunk", "stiffer contact").slop == E.PYMUNK.slop / 2
+    with pytest.raises(ValueError):
+        E.variant("pymunk", "faster")
+    sub = E.convergence_subset()
+    assert 25 <= len(sub) <= 40 and len({g[0] for g in sub}) >= 5
