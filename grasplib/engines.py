@@ -25,8 +25,9 @@ displacement since first contact, as in :class:`grasplib.History`.
 
 Reading the engine (every ``Settings.record_dy`` of travel, one row of the trace). The
 contact forces on each link are averaged over the interval (impulses over time: MuJoCo's
-sliding contacts hop, touching in only some of the steps), the contact point is their
-impulse-weighted mean, put on the circle of radius ``r`` along the ray from its centre.
+sliding contacts hop, touching in only some of the steps); the contact point is, on each
+touching link, the point of its axis nearest the object's centre (two links weighted by their
+impulses), put on the circle of radius ``r`` along the ray from the centre.
 Which case the state is in follows one rule (:func:`read_case`):
 
 * which link touches: a link that carried a contact in any step of the interval;
@@ -253,21 +254,24 @@ def _inertias(p1: float, p2: float, m: float) -> tuple[float, float]:
 
 
 class _Model:
-    """What the drive loop needs of an engine: ``advance(n)`` steps while summing, per link,
-    the contact impulse on the finger (``imp``, world frame), the impulse-weighted contact point
-    (``pimp``, with the weights in ``wimp``) and the steps in contact (``hits``); the base
-    travel ``y``, the absolute link angles ``q1, q2`` and ``ok`` (a finite state)."""
+    """What the drive loop needs of an engine: ``advance(n)`` steps while summing, per link
+    ``i``, in ``sums[i]`` (plain floats: this runs every step) the contact impulse on the
+    finger (world frame ``x, y``), the impulse's magnitude and the steps in contact; the base
+    travel ``y`` and the absolute link angles ``q``. (Where a link touches follows from the
+    geometry, :func:`_foot`: the engine's contact point is not needed.)"""
 
-    imp: np.ndarray
-    pimp: np.ndarray
-    wimp: np.ndarray
-    hits: np.ndarray
+    sums: list[list[float]]
 
     def reset_sums(self) -> None:
-        self.imp = np.zeros((2, 2))
-        self.pimp = np.zeros((2, 2))
-        self.wimp = np.zeros(2)
-        self.hits = np.zeros(2, dtype=int)
+        self.sums = [[0.0] * 4, [0.0] * 4]
+
+    def _add(self, i: int, jx: float, jy: float) -> None:
+        """Add the impulse ``(jx, jy)`` of one step on link ``i``."""
+        acc = self.sums[i]
+        acc[0] += jx
+        acc[1] += jy
+        acc[2] += math.hypot(jx, jy)
+        acc[3] += 1.0
 
     def _speed(self, t: float) -> float:
         s = self.settings
@@ -332,17 +336,8 @@ class _Pymunk(_Model):
     def _collect(self, arb) -> None:
         # each_arbiter puts the body's shape (the object) first; total_impulse acts on it
         i = self.shapes.index(arb.shapes[1])
-        j = -arb.total_impulse  # on the link
-        pts = arb.contact_point_set.points
-        if not pts:
-            return
-        w = math.hypot(j.x, j.y)
-        px = sum(0.5 * (p.point_a.x + p.point_b.x) for p in pts) / len(pts)
-        py = sum(0.5 * (p.point_a.y + p.point_b.y) for p in pts) / len(pts)
-        self.imp[i] += (j.x, j.y)
-        self.pimp[i] += (w * px, w * py)
-        self.wimp[i] += w
-        self.hits[i] += 1
+        j = arb.total_impulse  # on the object: the link gets its opposite
+        self._add(i, -j.x, -j.y)
 
     @property
     def y(self) -> float:
@@ -428,21 +423,18 @@ class _Mujoco(_Model):
             if not nc:
                 continue
             con, ef = d.contact, d.efc_force
-            geom, frame, pos, adr = con.geom, con.frame, con.pos, con.efc_address
+            geom, frame, adr = con.geom, con.frame, con.efc_address
             for k in range(nc):
                 a, b = geom[k]
                 i = link_of.get((int(a), int(b)), -1)
-                j = adr[k]  # the contact's force in its frame: normal, two tangents
+                j = int(adr[k])  # the contact's force in its frame: normal, two tangents
                 if i < 0 or j < 0:  # not a link's contact, or not in the solver
                     continue
-                fw = ef[j] * frame[k, 0:3] + ef[j + 1] * frame[k, 3:6] + ef[j + 2] * frame[k, 6:9]
-                if b == self.obj:  # the force acts on geom2 (along the normal from geom1)
-                    fw = -fw
-                w = math.hypot(fw[0], fw[1]) * dt
-                self.imp[i] += fw[:2] * dt
-                self.pimp[i] += w * pos[k, :2]
-                self.wimp[i] += w
-                self.hits[i] += 1
+                f0, f1, f2 = ef[j:j + 3].tolist()
+                fr = frame[k].tolist()  # rows: normal, tangents
+                sign = -dt if b == self.obj else dt  # the force acts on geom2
+                self._add(i, sign * (f0 * fr[0] + f1 * fr[3] + f2 * fr[6]),
+                          sign * (f0 * fr[1] + f1 * fr[4] + f2 * fr[7]))
 
     @property
     def y(self) -> float:
@@ -582,13 +574,17 @@ def run(engine: str, finger: Finger, r: float, x_c: float,
         j2x, j2y = math.cos(q1), math.sin(q1)
         tx, ty = j2x + math.cos(q2), j2y + math.sin(q2)
         tip_world = (tx, ty + y)
-        f_link = model.imp / (n_per * s.dt)
+        sums = np.array(model.sums)
+        f_link = sums[:, :2] / (n_per * s.dt)
         fx, fy = f_link.sum(axis=0)
-        touch = (bool(model.hits[0]), bool(model.hits[1]))
-        w = model.wimp.sum()
-        if w > 0:
-            px, py = model.pimp.sum(axis=0) / w
-            py -= y  # robot frame
+        touch = (bool(sums[0, 3]), bool(sums[1, 3]))
+        feet = (_foot(0.0, 0.0, q1, x_c, cy), _foot(j2x, j2y, q2, x_c, cy))
+        w = sums[:, 2].sum()
+        if w > 0:  # each link's point nearest the centre, weighted by its impulse
+            px = (sums[0, 2] * feet[0] * math.cos(q1)
+                  + sums[1, 2] * (j2x + feet[1] * math.cos(q2))) / w
+            py = (sums[0, 2] * feet[0] * math.sin(q1)
+                  + sums[1, 2] * (j2y + feet[1] * math.sin(q2))) / w
             d = math.hypot(px - x_c, py - cy)
             px, py = x_c + r * (px - x_c) / d, cy + r * (py - cy) / d
         else:
@@ -600,7 +596,6 @@ def run(engine: str, finger: Finger, r: float, x_c: float,
             slip = math.hypot(tip_world[0] - prev_tip_world[0],
                               tip_world[1] - prev_tip_world[1]) / dy
         prev_tip_world = tip_world
-        feet = (_foot(0.0, 0.0, q1, x_c, cy), _foot(j2x, j2y, q2, x_c, cy))
         case = read_case(touch, feet, slip, s.knife, s.stick)
         if case == Case.LINK1.label and last_case in _ON_LINK2:
             case = "two_point"  # link 2 hopped off for this interval (see the docstring)
