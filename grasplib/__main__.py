@@ -112,6 +112,21 @@ def _cmd_engines(args: argparse.Namespace) -> int:
         raise UsageError(f"--jobs must be an integer in [1, 4096], got {args.jobs}")
     if args.limit is not None and args.limit < 1:
         raise UsageError(f"--limit must be a positive integer, got {args.limit}")
+    if args.convergence:
+        out = _writable_output("--out", Path(args.out) if args.out else
+                               E.default_set_path().with_name("engines_convergence.npz"))
+        grasps = E.convergence_subset()[:args.limit]
+        res = E.convergence(grasps, engines=tuple(args.engine),
+                            variants=("default", *E.VARIANTS, *E.CHEAPER), jobs=args.jobs,
+                            progress=not args.no_progress)
+        E.save_convergence(res, out)
+        for (e, v), r in res.items():
+            d = res[e, "default"]
+            moved = int((r["outcome"] != d["outcome"]).sum())
+            print(f"{e:7s} {v:16s} CPU {r['cpu'].sum():6.0f} s, outcome differs from the "
+                  f"default in {moved} of {len(grasps)}")
+        print(f"-> {out}")
+        return 0
     out = _writable_output("--out", Path(args.out) if args.out else E.default_set_path())
     arrays = E.run_set(out, engines=tuple(args.engine), jobs=args.jobs, limit=args.limit,
                        progress=not args.no_progress)
@@ -213,6 +228,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="only this engine (repeatable; default both)")
     p.add_argument("--limit", type=int, default=None,
                    help="only the first N grasps of the set (a smoke test)")
+    p.add_argument("--convergence", action="store_true",
+                   help="instead: the convergence check on ~30 grasps of every kind, each "
+                   "setting halved or doubled (default data/engines_convergence.npz)")
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=_cmd_engines)
 

@@ -97,7 +97,8 @@ from .simulate import SUCCESS_OUTCOMES, History, Options
 
 __all__ = ["ENGINES", "Settings", "PYMUNK", "MUJOCO", "DEFAULTS", "EngineGrasp", "run",
            "run_pymunk", "run_mujoco", "read_case", "versions", "SET_FIELDS", "designed_set",
-           "set_provenance", "run_set", "load_set", "default_set_path"]
+           "set_provenance", "run_set", "load_set", "default_set_path", "VARIANTS", "CHEAPER",
+           "variant", "convergence_subset", "convergence", "save_convergence"]
 
 #: The engines, by name.
 ENGINES = ("pymunk", "mujoco")
@@ -955,6 +956,8 @@ def load_set(path) -> tuple[dict[str, np.ndarray], dict]:
 #: rigid, its allowed overlap is halved).
 VARIANTS = ("slower base", "smaller step", "less damping", "more iterations",
             "stiffer contact")
+#: Variants that make a run cheaper (candidates for the designed set, checked the same way).
+CHEAPER = ("faster base", "larger step")
 
 
 def variant(engine: str, name: str, base: Settings | None = None) -> Settings:
@@ -964,6 +967,8 @@ def variant(engine: str, name: str, base: Settings | None = None) -> Settings:
     s = base or DEFAULTS[engine]
     changes = {
         "default": {},
+        "faster base": {"speed": 2 * s.speed},
+        "larger step": {"dt": 2 * s.dt},
         "slower base": {"speed": s.speed / 2},
         "smaller step": {"dt": s.dt / 2},
         "less damping": {"damping_ratio": s.damping_ratio / 2},
@@ -972,7 +977,8 @@ def variant(engine: str, name: str, base: Settings | None = None) -> Settings:
                             else {"slop": s.slop / 2}),
     }
     if name not in changes:
-        raise ValueError(f"variant must be 'default' or one of {VARIANTS}, got {name!r}")
+        raise ValueError(f"variant must be 'default' or one of {VARIANTS + CHEAPER}, got "
+                         f"{name!r}")
     return replace(s, **changes[name])
 
 
@@ -1047,3 +1053,31 @@ def convergence(grasps: list[tuple] | None = None, engines: tuple[str, ...] = EN
                          for f in SET_FIELDS}
             out[e, v]["grasps"] = grasps
     return out
+
+
+def save_convergence(result: dict, path) -> None:
+    """Write a :func:`convergence` result as npz: the grasps (``design``, ``phi1``, ...),
+    ``<engine>__<variant>__<field>`` arrays and ``meta`` (the provenance, the variants'
+    settings)."""
+    import json
+    from dataclasses import asdict
+    from pathlib import Path
+
+    keys = list(result)
+    grasps = result[keys[0]]["grasps"]
+    engines = tuple(dict.fromkeys(e for e, _ in keys))
+    arrays = {"design": np.array([g[0] for g in grasps]),
+              **{k: np.array([g[j + 1] for g in grasps], dtype=float)
+                 for j, k in enumerate(("phi1", "phi2", "k_ratio", "r", "x_c"))}}
+    for (e, v), r in result.items():
+        for f in SET_FIELDS:
+            arrays[f"{e}__{v.replace(' ', '_')}__{f}"] = np.asarray(r[f])
+    meta = set_provenance(engines)
+    meta["variants"] = {e: {v: asdict(variant(e, v)) for ee, v in keys if ee == e}
+                        for e in engines}
+    arrays["meta"] = np.array(json.dumps(meta))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    tmp.replace(path)
