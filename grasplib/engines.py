@@ -116,7 +116,8 @@ class Settings:
     dt : float
         Engine time step (s).
     ramp : float
-        Time (s) over which the base speed rises linearly from 0 to ``speed``.
+        Time (s) over which the base speed rises from 0 to ``speed`` (half a cosine: no jerk;
+        a step change of speed kicks the light finger off the object).
     link_mass : float
         Mass of each link (engine units: ``k2 = 1``, ``l = 1``, seconds).
     damping_ratio : float
