@@ -20,7 +20,7 @@ NBMAKE := $(BIN)/python -m pytest --nbmake --overwrite -n $(JOBS) --dist workste
 # numba compiles the engine once, before the workers start (they then load it from the cache)
 WARM := $(BIN)/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(25, 45), 0.5)"
 
-.PHONY: book test test-package lab lint bench clean
+.PHONY: book test test-package test-package-setup lab lint bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -58,13 +58,17 @@ PACKAGE_TESTS := tests/test_api.py tests/test_closure.py tests/test_codes.py \
 	tests/test_contact.py tests/test_geometry.py tests/test_engine.py \
 	tests/test_numba_cache.py tests/test_shapes.py tests/test_simulate.py tests/test_sweep.py \
 	tests/test_hardening.py
-test-package:
+# (test-package-setup alone: the venv, the install and numba's compile, which .ci/run starts
+# beside `make test`, so that the two compiles share the two cores)
+test-package: test-package-setup
+	$(PKG_VENV)/bin/python -m pytest $(PACKAGE_TESTS) -n $(JOBS) -q
+
+test-package-setup:
 	test -x $(PKG_VENV)/bin/python || $(PY) -m venv $(PKG_VENV)
 	$(PKG_VENV)/bin/python -m pip install --quiet --upgrade pip
 	$(PKG_VENV)/bin/python -m pip install --quiet -e . "pytest>=8,<10" pytest-xdist \
 		"setuptools>=77"
 	$(PKG_VENV)/bin/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(25, 45), 0.5)"
-	$(PKG_VENV)/bin/python -m pytest $(PACKAGE_TESTS) -n $(JOBS) -q
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab --ServerApp.root_dir=book $(LAB_ARGS)

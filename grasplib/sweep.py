@@ -965,8 +965,11 @@ def _run_chunks(chunks: list[_Chunk], inputs: dict, executor: Executor | None,
             engine.threads(before)
         return results
     own = executor is None
+    # spawned, not forked: this process may already run numba's threads (a fork would copy
+    # their locks; Python 3.13 warns of it)
     pool = ProcessPoolExecutor(max_workers=jobs, initializer=_worker_init,
-                               initargs=(os.getpid(),)) if own else executor
+                               initargs=(os.getpid(),),
+                               mp_context=multiprocessing.get_context("spawn")) if own else executor
     futures = {}
     try:
         futures = {pool.submit(_simulate_chunk, c): c for c in todo}
