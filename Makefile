@@ -60,8 +60,9 @@ PACKAGE_TESTS := tests/test_api.py tests/test_closure.py tests/test_codes.py \
 	tests/test_hardening.py
 # (test-package-setup alone: the venv, the install and numba's compile, which .ci/run starts
 # beside `make test`, so that the two compiles share the two cores)
+# (the installed-wheel test, which compiles the whole engine in memory, runs in `make test`)
 test-package: test-package-setup
-	$(PKG_VENV)/bin/python -m pytest $(PACKAGE_TESTS) -n $(JOBS) -q
+	$(PKG_VENV)/bin/python -m pytest $(PACKAGE_TESTS) -n $(JOBS) -q -k "not installed_wheel"
 
 test-package-setup:
 	test -x $(PKG_VENV)/bin/python || $(PY) -m venv $(PKG_VENV)

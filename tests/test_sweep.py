@@ -6,6 +6,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -197,7 +198,8 @@ def test_partial_chunks_of_other_inputs_are_not_reused(tmp_path: Path, monkeypat
 
 
 @pytest.mark.parametrize("make", [lambda: ThreadPoolExecutor(2),
-                                  lambda: ProcessPoolExecutor(2)], ids=["threads", "processes"])
+                                  lambda: ProcessPoolExecutor(2, mp_context=get_context("spawn"))],
+                         ids=["threads", "processes"])
 def test_custom_executor_gives_identical_results(make, width_sweep: sw.Sweep,
                                                  tmp_path: Path) -> None:
     with make() as ex:
