@@ -20,7 +20,7 @@ NBMAKE := $(BIN)/python -m pytest --nbmake --overwrite -n $(JOBS) --dist workste
 # numba compiles the engine once, before the workers start (they then load it from the cache)
 WARM := $(BIN)/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(25, 45), 0.5)"
 
-.PHONY: book test test-package test-package-setup lab lint bench clean
+.PHONY: book test test-package test-package-setup print-package-tests lab lint bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -63,6 +63,9 @@ PACKAGE_TESTS := tests/test_api.py tests/test_closure.py tests/test_codes.py \
 # (the installed-wheel test, which compiles the whole engine in memory, runs in `make test`)
 test-package: test-package-setup
 	$(PKG_VENV)/bin/python -m pytest $(PACKAGE_TESTS) -n $(JOBS) -q -k "not installed_wheel"
+
+print-package-tests:
+	@echo $(PACKAGE_TESTS)
 
 test-package-setup:
 	test -x $(PKG_VENV)/bin/python || $(PY) -m venv $(PKG_VENV)
