@@ -62,12 +62,12 @@ before two-point contact before link-1 contact): :func:`~grasplib.contact.at_lim
 :func:`~grasplib.contact.encloses` with the tip (``Options.enclosure``) -> ``enveloping`` or
 ``not_enveloping``; a contact on link 1 alone -> :func:`~grasplib.contact.wrap_test`
 (``Options.link1``) -> ``link1_wrap`` or ``link1_wrap_failed`` (with ``link1='repeat'`` the
-travel goes on while it fails); a tip contact with the object's centre on the outer side of
-link 2's line -> ``slid_off`` (grasplib's slid-off event); any other touching link with the
-centre on its outer side -> ``outside``; no contact for ``Settings.lost_dy`` with the finger
-back within 0.5 degrees of rest and no contact left below
-(:func:`~grasplib.geometry.first_contact` with ``below``) -> ``escaped`` (while a contact is
-left below, the travel goes on and the engine meets it); a resultant beyond
+travel goes on while it fails); a sliding tip with the object's centre on the outer side of
+link 2's line -> ``slid_off`` (grasplib's slid-off event, which a stuck tip does not have); a
+link or joint-2 contact with the centre on the outer side of a touching link -> ``outside``;
+no contact for ``Settings.lost_dy`` with the finger back within 0.5 degrees of rest and no
+contact left below (:func:`~grasplib.geometry.first_contact` with ``below``) -> ``escaped``
+(while a contact is left below, the travel goes on and the engine meets it); a resultant beyond
 ``Settings.max_force`` (``k_T / l``) -> ``jammed`` (the robot stalls);
 ``Settings.max_travel`` -> ``max_travel``; a non-finite state -> ``solver_failure``.
 ``no_contact`` and ``outside`` at first contact come from grasplib's first contact (the
@@ -509,6 +509,7 @@ def _inner(ax: float, ay: float, q: float, cx: float, cy: float) -> float:
 
 _TIP = (Case.TIP_STICK.label, Case.TIP_SLIDE.label)
 _ON_LINK2 = (Case.LINK2.label, *_TIP)
+_LINKS = (Case.LINK1.label, Case.LINK2.label, Case.JOINT2.label)
 #: A trace row: travel, link angles, contact point, force on each link, touches, tip (robot and
 #: world frames), engine units.
 _ROW_FIELDS = ("y", "q1", "q2", "px", "py", "f1x", "f1y", "f2x", "f2y", "touch1", "touch2",
@@ -614,10 +615,10 @@ def run(engine: str, finger: Finger, r: float, x_c: float,
         f_r = math.hypot(fx, fy) / kt
         if C.at_limit(q1, q2, 1.0, face):
             outcome, ev = Outcome.DEFLECTION_LIMIT, Event.LIMIT
-        elif touch[1] and case in _TIP and _inner(j2x, j2y, q2, x_c, cy) <= 0.0:
-            outcome, ev = Outcome.SLID_OFF, Event.SLID_OFF
-        elif ((touch[0] and _inner(0.0, 0.0, q1, x_c, cy) <= 0.0)
-              or (touch[1] and _inner(j2x, j2y, q2, x_c, cy) <= 0.0)):
+        elif case == Case.TIP_SLIDE.label and _inner(j2x, j2y, q2, x_c, cy) <= 0.0:
+            outcome, ev = Outcome.SLID_OFF, Event.SLID_OFF  # grasplib's: a sliding tip only
+        elif case in _LINKS and ((touch[0] and _inner(0.0, 0.0, q1, x_c, cy) <= 0.0)
+                                 or (touch[1] and _inner(j2x, j2y, q2, x_c, cy) <= 0.0)):
             outcome, ev = Outcome.OUTSIDE, Event.NONE
         elif case == "two_point":
             ok = opts.enclosure == "none" or bool(C.encloses(q1, *(
