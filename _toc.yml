@@ -26,6 +26,7 @@ parts:
       - file: book/12_open_questions
       - file: book/13_design
       - file: book/14_beyond_circles
+      - file: book/15_second_opinion
   - caption: Reference
     chapters:
       - file: book/api
