@@ -23,8 +23,6 @@ Overview
 * :func:`breakaway_reading` -- which of grasplib's two breakaway readings an engine follows;
 * :func:`stuck_tips`, :func:`stuck_friction_use` -- whether an engine keeps grasplib's stuck
   tips stuck, and how much of the friction cone grasplib's stuck state uses;
-* :func:`crossing_travel` -- where the object's centre crosses link 2's line in grasplib's
-  trace (the engines' slid-off rule);
 * :func:`disagreements` -- every grasp whose success an engine judges otherwise, with the
   first explanation (a rule) that fits it;
 * :func:`pick_examples`, :func:`pick_link1_repeat`, :func:`pick_breakaway` -- one grasp per
@@ -75,7 +73,6 @@ __all__ = [
     "StuckTips",
     "stuck_tips",
     "stuck_friction_use",
-    "crossing_travel",
     "Disagreement",
     "disagreements",
     "pick_examples",
@@ -412,34 +409,6 @@ def stuck_friction_use(s: Mapping[str, np.ndarray], index: Sequence[int]) -> np.
         h = simulate(f, float(s["r"][i]), float(s["x_c"][i])).history
         use = friction_use(h)
         out[j] = float(np.interp(0.5 * stuck, h.y, np.nan_to_num(use)))
-    return out
-
-
-def crossing_travel(s: Mapping[str, np.ndarray], index: Sequence[int]) -> np.ndarray:
-    """The travel (``l``) at which, in grasplib's own trace of each grasp ``index`` of the set
-    (default options), the object's centre first lies on the outer side of link 2's line
-    (interpolated between two states; NaN if it never does): where the engines' slid-off rule,
-    which grasplib applies to a sliding tip only, would end a grasp whose tip grasplib keeps
-    stuck."""
-    from .simulate import simulate
-
-    out = np.full(len(index), np.nan)
-    for j, i in enumerate(index):
-        f = Finger(float(s["phi1"][i]), float(s["phi2"][i]), float(s["k_ratio"][i]))
-        h = simulate(f, float(s["r"][i]), float(s["x_c"][i])).history
-        q1 = np.radians(f.phi1 + h.theta1)
-        q2 = q1 + np.radians(f.phi2 + h.theta2)
-        inner = (-(float(s["x_c"][i]) - np.cos(q1)) * np.sin(q2)
-                 + (h.center_y - np.sin(q1)) * np.cos(q2))
-        k = np.flatnonzero(inner <= 0.0)
-        if not k.size:
-            continue
-        if k[0] == 0:
-            out[j] = float(h.y[0])
-        else:
-            a, b = inner[k[0] - 1], inner[k[0]]
-            w = a / (a - b) if a != b else 1.0
-            out[j] = float(h.y[k[0] - 1] + w * (h.y[k[0]] - h.y[k[0] - 1]))
     return out
 
 

@@ -230,21 +230,6 @@ def test_scorecard_claims(small):
     assert {c.status for c in so.scorecard_claims(None)} == {"no data"}
 
 
-def test_crossing_travel():
-    """Design B on the large circle at x_c = 0.75: grasplib keeps the tip stuck to the
-    deflection limit; the object's centre crosses link 2's line on the way (at the travel
-    where both engines end the grasp as slid off); design A's enveloping grasp never."""
-    rows = [("B", 0.1, 0.9, 0.75, {"grasplib": ENV}), ("A", 0.1, 0.5, 0.6, {"grasplib": ENV})]
-    s = make_set(rows)
-    s["phi1"] = np.array([40.0, 25.0])
-    s["phi2"] = np.array([45.0, 45.0])
-    y = so.crossing_travel(s, [0, 1])
-    g = simulate(Finger(40, 45, 0.1), 0.9, 0.75)
-    assert g.outcome == "deflection_limit" and set(g.history.case) == {"tip_stick"}
-    assert 0.0 < y[0] < g.y_end
-    assert np.isnan(y[1])
-
-
 def test_friction_use():
     class H:
         f_N = np.array([0.0, 1.0, 2.0, -1.0])
