@@ -25,7 +25,11 @@ WARM := $(BIN)/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[book,test,physics]"
+	$(BIN)/python -m pip install --quiet -e .
+	# numba's first compile of the engine (about a minute on one core) runs while the book's
+	# and the tests' tools install
+	$(WARM) & warm=$$!; $(BIN)/python -m pip install --quiet -e ".[book,test,physics]" \
+		&& wait $$warm
 	touch $(STAMP)
 
 book: $(STAMP)
