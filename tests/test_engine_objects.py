@@ -12,7 +12,8 @@ the arithmetic agree bit for bit. The error of a result is ``|compiled - numpy| 
 |numpy|)`` (absolute for angles and the unit-sized lengths here, relative beyond), and each
 primitive's tolerance is :data:`FACTOR` times the largest error measured on this sample
 (:data:`MEASURED`, on an AVX-512 CPU), rounded up to a power of ten. NaN, ``inf`` and the
-first-contact kinds must agree exactly; the circle's first contact is bit-identical.
+first-contact kinds must agree exactly (but at last-bit ties); no test asks for bit equality,
+since numpy's kernels differ by CPU.
 
 Left out where the problem itself is ill-posed, so that round-off decides (both
 implementations are equally right): the tangent from a point on the boundary (the line's
@@ -351,7 +352,8 @@ def _ref_ties(p1, p2, shape, xc, l, below):
 
 
 def test_first_contact_matches_numpy():
-    """Heights within round-off, the circle's bit for bit; the same kinds, except at exact
+    """Heights within round-off (the circle's were bit for bit on an AVX-512 CPU); the same
+    kinds, except at exact
     ties between two candidates that the reference's last bits decide (measured: 11 of
     about 70,000, all with link 1 horizontal and the flat underside of a superellipse on its
     interior and on the base point or joint 2, where the reference's support
@@ -366,9 +368,6 @@ def test_first_contact_matches_numpy():
                 y_ref, k_ref = ref.first_contact(p1, p2, shape, xc, l, bel)
             y0, kind = _compiled_first_contact(p1, p2, sh, xc, l, bel)
             kinds |= set(np.unique(k_ref))
-            if isinstance(shape, ref.Circle):  # the radius formulas: bit for bit
-                np.testing.assert_array_equal(y0, y_ref)
-                np.testing.assert_array_equal(kind, k_ref)
             differ = kind != k_ref
             if differ.any():
                 tie = _ref_ties(p1, p2, shape, xc, l, bel)
@@ -387,4 +386,5 @@ def test_first_contact_scalar():
     y_ref, k_ref = ref.first_contact(0.5, 0.9, ref.Ellipse(0.4, 0.7), 0.4)
     assert k == k_ref and abs(y - y_ref) <= TOL["first_contact"]
     y, k = approach.first_contact(0.5, 0.9, (0.0, 0.4, 0.4, 2.0), 0.4, 1.0, np.inf)
-    assert (y, k) == tuple(float(v) for v in ref.first_contact(0.5, 0.9, 0.4, 0.4))
+    y_ref, k_ref = ref.first_contact(0.5, 0.9, 0.4, 0.4)
+    assert k == k_ref and abs(y - y_ref) <= TOL["first_contact"]

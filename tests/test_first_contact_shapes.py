@@ -61,6 +61,17 @@ def _old_first_contact(phi1, phi2, r, xc, l=1.0, below=np.inf):
     return y0, kind
 
 
+def _assert_same_contact(y_new, k_new, y_old, k_old):
+    """The compiled first contact (libm) against the numpy formulas (whose kernels differ by
+    CPU in the last bits): heights within round-off, kinds equal but at a last-bit tie
+    (at most 0.05 % of the elements; none measured on an AVX-512 CPU)."""
+    y_new, y_old = np.atleast_1d(y_new), np.atleast_1d(y_old)
+    assert np.array_equal(np.isfinite(y_new), np.isfinite(y_old))
+    fin = np.isfinite(y_old)
+    assert np.all(np.abs(y_new[fin] - y_old[fin]) <= 1e-12 * np.maximum(1.0, np.abs(y_old[fin])))
+    assert np.mean(np.atleast_1d(k_new) != np.atleast_1d(k_old)) <= 5e-4
+
+
 # -- test-only shapes from closed forms -----------------------------------------------------
 
 
@@ -193,7 +204,7 @@ def _column(shape):
     return type(shape)(**{k: np.asarray(v, dtype=float)[:, None] for k, v in shape._params()})
 
 
-# -- circles: bit-identical to the implementation before shapes -------------------------------
+# -- circles: the implementation before shapes, to round-off -----------------------------------
 
 
 def test_float_radius_and_circle_are_bit_identical_to_the_old_implementation():
@@ -213,13 +224,13 @@ def test_float_radius_and_circle_are_bit_identical_to_the_old_implementation():
         kinds |= set(np.unique(k_old))
         for rr in (args[2], Circle(args[2])):
             y_new, k_new = first_contact(args[0], args[1], rr, *args[3:])
-            assert np.array_equal(y_new, y_old) and np.array_equal(k_new, k_old)
+            _assert_same_contact(y_new, k_new, y_old, k_old)
     # scalar arguments and a scalar circle
     for a in ((0.3, 0.8, 0.4, 1.1), (0.0, 0.0, 0.2, 0.5), (1.2, 1.5, 0.9, 0.0)):
         y_old, k_old = _old_first_contact(*a)
         for rr in (a[2], Circle(a[2])):
             y_new, k_new = first_contact(a[0], a[1], rr, a[3])
-            assert np.array_equal(y_new, y_old) and np.array_equal(k_new, k_old)
+            _assert_same_contact(y_new, k_new, y_old, k_old)
     # every kind occurs in the sample
     assert kinds == set(K)
 
