@@ -145,6 +145,11 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
     if args.points is not None and not 1 <= args.points <= 100_000:
         raise UsageError(f"--points must be an integer in [1, 100000], got {args.points}")
+    for flag in ("rescore_points", "validation_points"):
+        v = getattr(args, flag)
+        if v is not None and not 2 <= v <= 1_000_000:
+            raise UsageError(f"--{flag.replace('_', '-')} must be an integer in [2, 1000000], "
+                             f"got {v}")
     task = Task(radius=_pair("--radius", args.radius), offset=_pair("--offset", args.offset),
                 mu=args.mu)
 
@@ -155,7 +160,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
     travel = DEFAULT_MIN_TRAVEL if args.min_travel is None else args.min_travel
     res = optimise(task, k_ratio=(args.k_min, args.k_max), max_width=args.max_width,
                    max_height=args.max_height, min_travel=travel,
-                   points=args.points or 256, seed=args.seed, progress=progress)
+                   points=args.points or 256, seed=args.seed,
+                   rescore_points=args.rescore_points,
+                   validation_points=args.validation_points, progress=progress)
     if not args.no_progress:
         print(f"\r{'done in ' + format(res.seconds, '.1f') + ' s':<70}", file=sys.stderr)
     if args.json:
@@ -217,8 +224,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_sweep)
 
     p = sub.add_parser("engines", help="the designed set in the physics engines (cached)",
-                       description="Simulate the designed set (designs A-F at k1/k2 0.1 and "
-                       "design A at 1 and 10, r 0.1, 0.5, 0.9, offsets every 0.05 l) in pymunk "
+                       description="Simulate the designed set (designs A-F at k1/k2 0.1, "
+                       "design A at 1 and 10 and the Fig. 5 panel optima, r 0.1, 0.5, 0.9, "
+                       "offsets every 0.05 l) in pymunk "
                        "and MuJoCo (grasplib.engines; needs the physics extra) and save each "
                        "grasp's outcome, first contact, travel and peak forces with their "
                        "provenance (default data/engines_set.npz). An interrupted run resumes.")
@@ -236,8 +244,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("design", help="optimise a gripper for a task (rest angles, k1/k2)",
                        description="Search phi1, phi2 and k1/k2 for the design that grasps the "
-                       "largest share of a task (object radii and offsets in link lengths), and "
-                       "compare it with the paper's design A and the best 5-degree grid cell.")
+                       "largest share of a task (object radii and offsets in link lengths): a "
+                       "search on a Sobol point set, the leading designs re-scored on a larger "
+                       "iid sample (rates with 95 %% intervals), and a check of the optimum "
+                       "against the paper's design A and the best 5-degree grid cell on fresh "
+                       "points.")
     p.add_argument("--radius", type=float, nargs="+", required=True, metavar="R",
                    help="object radius r/l: one value or a range LOW HIGH")
     p.add_argument("--offset", type=float, nargs="+", required=True, metavar="X",
@@ -253,8 +264,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--k-min", type=float, default=0.01, help="lowest k1/k2 (default 0.01)")
     p.add_argument("--k-max", type=float, default=100.0, help="highest k1/k2 (default 100)")
     p.add_argument("--points", type=int, default=None,
-                   help="size of the Sobol point set representing the task (default 256)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the point set (default 0)")
+                   help="size of the Sobol point set of the search (default 256)")
+    p.add_argument("--rescore-points", type=int, default=None, metavar="N",
+                   help="iid points the leading designs are re-scored on (default 16 x points)")
+    p.add_argument("--validation-points", type=int, default=None, metavar="N",
+                   help="fresh iid points of the final check (default 16 x points)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the point sets (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON instead of text")
     p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     p.set_defaults(func=_cmd_design)

@@ -362,7 +362,9 @@ _DESIGN_NAMES = {"optimum": "optimum", "A": "paper's A", "grid": "best 5° cell"
 def plot_design_front(res, ax: Axes | None = None, *, legend: bool = True,
                       window: float | None = None) -> Axes:
     """Success rate against mean force of every feasible design a search evaluated, its Pareto
-    set (the staircase), the optimum, design A and the best grid cell.
+    set (the staircase), the optimum, design A and the best grid cell, all on the search's
+    points (the optimum was chosen on the re-score sample: its rate there, with its interval,
+    is ``res.success_rate`` and ``res.success_ci``).
 
     ``res`` is a :class:`grasplib.design.DesignResult`; forces as ``f_R l / k_T``. ``window``
     (percentage points) shows only the designs within that much of the best success rate.
@@ -384,11 +386,15 @@ def plot_design_front(res, ax: Axes | None = None, *, legend: bool = True,
         ax.plot(sr, mf, "o", color=COLORS["link"], ms=4, label="Pareto set", zorder=3)
     marks = [("optimum", res.best)] + [(k, v) for k, v in res.baseline.items()]
     for key, d in marks:
-        if d is None or not np.isfinite(d.mean_force):
+        if d is None:
+            continue
+        # on the search's points, as the cloud (the re-scored rates are in the result)
+        hit = ((a["phi1"] == d.phi1) & (a["phi2"] == d.phi2) & (a["k_ratio"] == d.k_ratio))
+        if not hit.any() or not np.isfinite(a["mean_force"][hit][0]):
             continue
         name = _DESIGN_NAMES.get(key, key) + ("" if d.feasible else " (infeasible)")
-        ax.plot(100 * d.success_rate, d.mean_force, ls="none", label=name, zorder=5,
-                **DESIGN_MARKS.get(key, DESIGN_MARKS["A"]))
+        ax.plot(100 * a["success_rate"][hit][0], a["mean_force"][hit][0], ls="none",
+                label=name, zorder=5, **DESIGN_MARKS.get(key, DESIGN_MARKS["A"]))
     ax.set_xlabel("grasps that succeed (% of the task)")
     ax.set_ylabel(r"mean peak force $f_R\,l/k_T$")
     ax.set_yscale("symlog", linthresh=0.01)
@@ -401,6 +407,8 @@ def plot_design_front(res, ax: Axes | None = None, *, legend: bool = True,
 def _design_title(label: str, d, res) -> str:
     text = (f"{label}: ({d.phi1:.3g}°, {d.phi2:.3g}°), $k_1/k_2$ = {d.k_ratio:.2g}\n"
             f"success {100 * d.success_rate:.1f} %")
+    if np.isfinite(d.ci_low) and d.ci_high > d.ci_low:
+        text += f" ±{50 * (d.ci_high - d.ci_low):.1f}"
     ph = res.physical(d)
     if ph:
         text += f", {ph['width_mm']:.0f} mm wide"
@@ -449,8 +457,10 @@ def plot_design_variants(variants: Mapping[str, object], *, objects: Sequence[fl
         d = res.best
         if d is None:
             continue
-        gain = 100 * (d.success_rate - res.baseline["A"].success_rate) if "A" in \
-            res.baseline else float("nan")
+        # the optimum minus A on the validation's fresh points (paired)
+        v = res.validation
+        gain = (100 * v.difference["A"][0] if v is not None and "A" in v.difference
+                else float("nan"))
         items.append((f"{label}\n({d.phi1:.3g}°, {d.phi2:.3g}°), $k_1/k_2$ = {d.k_ratio:.2g}"
                       f"\n{100 * d.success_rate:.0f} % (A {gain:+.0f} pts)", d))
     return _fingers_figure(items, objects=objects, panel_size=panel_size, ncols=ncols)

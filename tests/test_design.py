@@ -15,10 +15,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.stats import norm
 
 from grasplib import Finger, simulate_batch
 from grasplib.design import (
     PAPER_A,
+    STREAM_RESCORE,
+    STREAM_VALIDATION,
     Design,
     DesignResult,
     Task,
@@ -28,6 +31,7 @@ from grasplib.design import (
     pareto_front,
     rest_extent,
 )
+from grasplib.stats import paired_difference, wilson_interval
 
 ROOT = Path(__file__).resolve().parents[1]
 N = 16  # points of the small tasks
@@ -44,8 +48,8 @@ def result(task) -> DesignResult:
 
 
 def _no_better(sr: float, mf: float, rates, forces, tie: float) -> bool:
-    """The optimiser's rule: ``(sr, mf)`` is within ``tie`` of the best rate of ``rates``, and
-    no design within ``tie`` of that best has a lower mean force."""
+    """The fixed-tolerance rule: ``(sr, mf)`` is within ``tie`` of the best rate of ``rates``,
+    and no design within ``tie`` of that best has a lower mean force."""
     rates, forces = np.asarray(rates), np.asarray(forces)
     top = rates.max()
     near = rates >= top - tie - 1e-12
@@ -54,59 +58,131 @@ def _no_better(sr: float, mf: float, rates, forces, tie: float) -> bool:
                                                                 else np.inf) - 1e-12))
 
 
-def test_optimum_is_at_least_as_good_as_every_design_evaluated(result):
+def _rescore_sample(task, res):
+    return task.sample(res.rescore_points, res.seed, STREAM_RESCORE)
+
+
+def test_optimum_is_the_gentlest_of_the_candidates_tied_with_the_best(task, result):
+    """The choice on the re-score sample: the optimum's rate cannot be told from the highest
+    (the paired interval of the difference includes 0), no candidate tied so has a lower mean
+    force, and the candidate of highest rate is named when it is another."""
     a = result.evaluated
     assert result.ok and result.finger is not None
     assert a["phi1"].size > 100  # a real search happened
-    feas = a["feasible"]
-    assert feas.sum() > 0
-    tie = result.constraints["tie"]
-    assert tie == 0.01
-    assert _no_better(result.success_rate, result.mean_force, a["success_rate"][feas],
-                      a["mean_force"][feas], tie)
+    assert result.constraints["tie"] is None
+    rs = result.rescored
+    assert result.rescore_points == 16 * N and rs["phi1"].size >= 10
+    feas = rs["feasible"]
+    top = int(np.flatnonzero(feas)[np.argmax(rs["success_rate"][feas])])
+    r, x, _ = _rescore_sample(task, result)
+    ok = simulate_batch(result.finger.phi1, result.finger.phi2, result.finger.k_ratio,
+                        task.mu, r, x).success
+    assert result.success_rate == pytest.approx(ok.mean())  # re-scored on the iid stream
+    top_ok = simulate_batch(rs["phi1"][top], rs["phi2"][top], rs["k_ratio"][top], task.mu,
+                            r, x).success
+    m, lo, hi = paired_difference(top_ok, ok)
+    assert lo <= 1e-12 and m >= -1e-12
+    tied = feas & (rs["diff_low"] <= 1e-12)
+    assert np.all(rs["mean_force"][tied] >= result.mean_force - 1e-12)
+    if rs["success_rate"][top] > result.success_rate:
+        u = result.runner_up
+        assert (u.phi1, u.phi2, u.k_ratio) == (rs["phi1"][top], rs["phi2"][top],
+                                               rs["k_ratio"][top])
+    else:
+        assert result.runner_up is None
+    lo, hi = result.success_ci
+    assert (lo, hi) == pytest.approx(wilson_interval(int(ok.sum()), ok.size))
     assert result.travel >= result.constraints["min_travel"]
     assert result.n_solver_failures == 0
 
 
 def test_with_no_tie_the_optimum_has_the_highest_success_rate(task):
     res = optimise(task, points=8, seed=1, tie=0.0, baselines=False)
-    a = res.evaluated
-    assert res.success_rate == a["success_rate"][a["feasible"]].max()
-    assert _no_better(res.success_rate, res.mean_force, a["success_rate"][a["feasible"]],
-                      a["mean_force"][a["feasible"]], 0.0)
+    rs = res.rescored
+    assert res.success_rate == rs["success_rate"][rs["feasible"]].max()
+    assert res.runner_up is None
+    assert _no_better(res.success_rate, res.mean_force, rs["success_rate"][rs["feasible"]],
+                      rs["mean_force"][rs["feasible"]], 0.0)
 
 
-def test_optimum_beats_every_cell_of_the_5_degree_grid(task, result):
-    """Every cell of the shipped grid (k1/k2 = 0.1, 1, 10) recomputed on the same points,
-    not just the optimiser's shortlist of them, under the same constraints."""
+def test_no_cell_of_the_5_degree_grid_grasps_significantly_more(task, result):
+    """Every cell of the shipped grid (k1/k2 = 0.1, 1, 10), not just the optimiser's
+    shortlist, on the re-score sample under the same constraints: none grasps more than the
+    optimum beyond the paired interval at a Bonferroni-corrected level (95 % over all
+    cells)."""
     cells = grid_designs(5.0, (0.1, 1.0, 10.0))
-    m = evaluate(cells, task, points=N, seed=0)
-    rate, travel = m["success_rate"], m["travel"]
-    feasible = travel >= result.constraints["min_travel"]
+    m = evaluate(cells, task, points=result.rescore_points, seed=0, stream=STREAM_RESCORE)
+    feasible = m["travel"] >= result.constraints["min_travel"]
     assert feasible.any()
-    tie = result.constraints["tie"]
-    # the optimum is within the tie of the best cell, and no better by the same rule
-    assert result.success_rate >= rate[feasible].max() - tie - 1e-12
-    both_r = np.r_[rate[feasible], result.success_rate]
-    both_f = np.r_[m["mean_force"][feasible], result.mean_force]
-    assert _no_better(result.success_rate, result.mean_force, both_r, both_f, tie)
+    opt = evaluate([[result.best.phi1, result.best.phi2, result.best.k_ratio]], task,
+                   points=result.rescore_points, seed=0, stream=STREAM_RESCORE)
+    assert opt["success_rate"][0] == pytest.approx(result.success_rate)
+    z = norm.ppf(1 - 0.025 / len(cells))
+    for i in np.flatnonzero(feasible):
+        _, lo, _ = paired_difference(m["success"][i], opt["success"][0], z=z)
+        assert lo <= 0, cells[i]
+    # the grid baseline is a real cell of the grid, chosen by rate on the search's points,
+    # with its measures on the re-score sample
     grid = result.baseline["grid"]
-    assert _no_better(result.success_rate, result.mean_force,
-                      [result.success_rate, grid.success_rate],
-                      [result.mean_force, grid.mean_force], tie)
-    # the baseline is a real cell of the grid, with its measures on these points
     i = int(np.nonzero((cells == [grid.phi1, grid.phi2, grid.k_ratio]).all(axis=1))[0][0])
-    assert grid.success_rate == pytest.approx(rate[i])
+    assert grid.success_rate == pytest.approx(m["success_rate"][i])
     assert grid.feasible and feasible[i]
 
 
 def test_baseline_A_is_design_A_on_the_same_points(task, result):
     a = result.baseline["A"]
     assert (a.phi1, a.phi2, a.k_ratio) == PAPER_A
-    r, x, w = task.points(N, 0)
+    r, x, _ = _rescore_sample(task, result)
     res = simulate_batch(*PAPER_A, task.mu, r, x)
-    assert a.success_rate == pytest.approx(float((res.success * w).sum()))
-    assert result.success_rate >= a.success_rate - result.constraints["tie"]
+    assert a.success_rate == pytest.approx(float(res.success.mean()))
+    assert a.n_points == result.rescore_points and a.ci_low <= a.success_rate <= a.ci_high
+
+
+def test_validation_draws_from_a_stream_the_search_never_used(task, result):
+    """The optimum, A and the grid cell on the validation sample, which is
+    ``Task.sample(n, seed, STREAM_VALIDATION)`` and shares no point with the search's Sobol set
+    or the re-score sample; the differences are the paired ones on it."""
+    v = result.validation
+    assert v.stream == STREAM_VALIDATION != STREAM_RESCORE
+    assert v.n_points == result.validation_points == 16 * N and not v.exact
+    rv, xv, _ = task.sample(v.n_points, result.seed, STREAM_VALIDATION)
+    rs, xs, _ = task.points(N, result.seed)
+    rr, xr, _ = _rescore_sample(task, result)
+    for other in (rs, rr):
+        assert not np.intersect1d(rv, other).size
+    for other in (xs, xr):
+        assert not np.intersect1d(xv, other).size
+    assert list(v.designs) == ["optimum", "A", "grid"]
+    ok = {k: simulate_batch(d.phi1, d.phi2, d.k_ratio, task.mu, rv, xv).success
+          for k, d in v.designs.items()}
+    for k, d in v.designs.items():
+        assert d.success_rate == pytest.approx(ok[k].mean())
+        assert (d.ci_low, d.ci_high) == pytest.approx(wilson_interval(int(ok[k].sum()),
+                                                                      v.n_points))
+        if k != "optimum":
+            assert v.difference[k] == pytest.approx(paired_difference(ok["optimum"], ok[k]))
+    worse = [k for k, dd in v.difference.items() if dd[2] < 0]
+    assert v.ok == (not worse) and (v.best == "optimum") == v.ok
+    assert ("significantly" in v.message) == v.ok
+    if not v.ok:
+        assert v.message in result.message
+
+
+def test_binding_constraints_are_named(task, result):
+    """A bound of the search box is named exactly when the optimum sits on it. On the issue's
+    task flatter fingers grasp more but have too little reaction travel: the travel bound
+    decides the answer (64 points: a margin of several points over the optimum)."""
+    for res in (result, optimise(task, points=N, seed=0, k_ratio=(2.0, 100.0),
+                                 baselines=False)):
+        lo = res.constraints["k_ratio_min"]
+        named = f"k1/k2 at the lower bound of the search ({lo:g})" in res.binding
+        assert named == (abs(math.log10(res.best.k_ratio / lo)) < 1e-9), res.binding
+        named = "phi2 at the lower bound of the search (0 deg)" in res.binding
+        assert named == (abs(res.best.phi2) < 1e-9)
+    res = optimise(task, points=64, seed=0, baselines=False)
+    assert any(b.startswith("min_travel") for b in res.binding), res.binding
+    free = optimise(task, points=64, seed=0, min_travel=0.0, baselines=False)
+    assert not any(b.startswith("min_travel") for b in free.binding)
 
 
 def test_paper_setting_lands_in_the_paper_optimum_region():
@@ -122,7 +198,10 @@ def test_paper_setting_lands_in_the_paper_optimum_region():
     assert 14.0 <= f.phi1 <= 45.0, f
     assert 35.0 <= f.phi2 <= 55.0, f
     assert f.k_ratio < 1.0, f
-    assert res.success_rate >= res.baseline["A"].success_rate - res.constraints["tie"]
+    # a finite task is scored exactly: the choice is on its own points, A among the candidates
+    assert res.validation.exact and res.rescore_points == x.size
+    assert res.success_rate >= res.baseline["A"].success_rate
+    assert res.success_ci == (res.success_rate, res.success_rate)
 
 
 def test_evaluate_matches_the_engine():
@@ -163,7 +242,8 @@ def test_pareto_front_is_non_dominated(result):
     sr = np.array([p.success_rate for p in result.pareto])
     mf = np.array([p.mean_force for p in result.pareto])
     assert len(sr) >= 2 and np.all(np.diff(sr) > 0) and np.all(np.diff(mf) > 0)
-    assert result.pareto[-1].success_rate == result.success_rate
+    a = result.evaluated  # on the search's points
+    assert result.pareto[-1].success_rate == a["success_rate"][a["feasible"]].max()
     np.testing.assert_array_equal(pareto_front([0.5, 0.6, 0.6, 0.4], [1.0, 2.0, 0.5, 0.1]),
                                   [3, 2])
 
@@ -261,6 +341,13 @@ def test_cli_design_json():
     out = json.loads(p.stdout)
     assert out["ok"] and out["n_points"] == 8
     assert set(out["baseline"]) >= {"A"} and out["best"]["success_rate"] >= 0
+    lo, hi = out["success_ci"]
+    assert lo <= out["best"]["success_rate"] <= hi
+    assert out["rescore_points"] == out["validation_points"] == 16 * 8
+    v = out["validation"]
+    assert set(v["designs"]) >= {"optimum", "A"} and len(v["difference"]["A"]) == 3
+    assert isinstance(v["ok"], bool) and v["message"]
+    assert isinstance(out["binding"], list)
     assert 0 <= out["best"]["phi1"] <= 90 and out["seconds"] > 0
     assert "done in" in p.stderr  # the progress line
 
@@ -270,8 +357,11 @@ def test_cli_design_text_and_bad_flag():
              "--no-progress")
     assert p.returncode == 0, p.stderr
     assert "optimum" in p.stdout and "baseline A" in p.stdout and " s" in p.stdout
+    assert "validation on 64 fresh points" in p.stdout and "optimum minus it" in p.stdout
     assert p.stderr == ""
     bad = _cli("--radius", "0.1", "0.2", "0.3", "--offset", "0", "1", "--points", "4")
     assert bad.returncode == 2 and "--radius" in bad.stderr
     bad = _cli("--radius", "0.1", "--offset", "0", "1", "--points", "0")
     assert bad.returncode == 2 and "--points" in bad.stderr
+    bad = _cli("--radius", "0.1", "--offset", "0", "1", "--validation-points", "1")
+    assert bad.returncode == 2 and "--validation-points" in bad.stderr
