@@ -57,7 +57,9 @@ its force is zero, and the engine's onset is an impact spread over one interval.
 
 The outcome comes from grasplib's own rules (:mod:`grasplib.contact`), called on the engine's
 state at the engine's decision moment, in grasplib's order of precedence (the deflection limit
-before two-point contact before link-1 contact): :func:`~grasplib.contact.at_limit`
+before two-point contact before link-1 contact, except that a first contact on link 1 is
+decided by the wrap test at once, as grasplib decides it, even where the finger lies on the
+robot's face at rest, ``phi1 = 0``): :func:`~grasplib.contact.at_limit`
 (``Options.limit``) -> ``deflection_limit``; two-point contact ->
 :func:`~grasplib.contact.encloses` with the tip (``Options.enclosure``) -> ``enveloping`` or
 ``not_enveloping``; a contact on link 1 alone -> :func:`~grasplib.contact.wrap_test`
@@ -97,8 +99,9 @@ from .simulate import SUCCESS_OUTCOMES, History, Options
 
 __all__ = ["ENGINES", "Settings", "PYMUNK", "MUJOCO", "DEFAULTS", "EngineGrasp", "run",
            "run_pymunk", "run_mujoco", "read_case", "versions", "SET_FIELDS", "designed_set",
-           "set_provenance", "run_set", "load_set", "default_set_path", "VARIANTS", "CHEAPER",
-           "variant", "convergence_subset", "convergence", "save_convergence"]
+           "panel_optima", "set_provenance", "run_set", "load_set", "default_set_path",
+           "VARIANTS", "CHEAPER", "variant", "convergence_subset", "convergence",
+           "save_convergence"]
 
 #: The engines, by name.
 ENGINES = ("pymunk", "mujoco")
@@ -607,13 +610,16 @@ def run(engine: str, finger: Finger, r: float, x_c: float,
         if not all(math.isfinite(v) for v in (y, q1, q2, fx, fy)):
             outcome = Outcome.SOLVER_FAILURE
             break
+        # a first contact on link 1 is decided by the wrap test at once, as grasplib decides
+        # it: the finger has not been pushed (at phi1 = 0 it lies on the face at rest)
+        first_on_link1 = first is None and case == Case.LINK1.label
         if case != NONE_CASE:
             y_lost = None
             last_case = case
             if first is None:
                 first = case
         f_r = math.hypot(fx, fy) / kt
-        if C.at_limit(q1, q2, 1.0, face):
+        if C.at_limit(q1, q2, 1.0, face) and not first_on_link1:
             outcome, ev = Outcome.DEFLECTION_LIMIT, Event.LIMIT
         elif case == Case.TIP_SLIDE.label and _inner(j2x, j2y, q2, x_c, cy) <= 0.0:
             outcome, ev = Outcome.SLID_OFF, Event.SLID_OFF  # grasplib's: a sliding tip only
@@ -731,16 +737,33 @@ SET_FIELDS = ("outcome", "first", "success", "y_end", "max_force", "max_force_fr
               "stuck_y", "tip_moved_half", "cpu")
 
 
-def designed_set() -> list[tuple[str, float, float, float, float, float]]:
-    """The grasps of the designed set: ``(design, phi1, phi2, k_ratio, r, x_c)`` each."""
+def panel_optima() -> list[tuple[str, float, float, float, float]]:
+    """The Fig. 5 panel optima in the set: ``(design, phi1, phi2, k_ratio, r)`` each, the
+    best rest angles of each ``(k_ratio, r)`` panel of the length sweep at the set's radii
+    (:func:`grasplib.shape_study.panel_optima`), named ``'opt(phi1,phi2)'``."""
+    from .shape_study import panel_optima as optima
+    from .studies import study_sweep
+
+    return [(f"opt({o.phi1:g},{o.phi2:g})", o.phi1, o.phi2, o.k_ratio, o.r)
+            for o in optima(study_sweep("length")) if o.r in SET_RADII]
+
+
+def designed_set(optima: bool = True) -> list[tuple[str, float, float, float, float, float]]:
+    """The grasps of the designed set: ``(design, phi1, phi2, k_ratio, r, x_c)`` each.
+
+    Designs A-F at k1/k2 = 0.1, design A at :data:`SET_EXTRA_K`, then (``optima``) the Fig. 5
+    panel optima (:func:`panel_optima`), each at every :data:`SET_DX` of offset over its
+    grasp range's offsets at each radius of :data:`SET_RADII`.
+    """
     from .geometry import bounding_box, offsets
     from .tables import CONFIGURATIONS
 
-    cells = [(d, 0.1, r) for d in SET_DESIGNS for r in SET_RADII]
-    cells += [("A", k, r) for k in SET_EXTRA_K for r in SET_RADII]
+    cells = [(d, *CONFIGURATIONS[d], 0.1, r) for d in SET_DESIGNS for r in SET_RADII]
+    cells += [("A", *CONFIGURATIONS["A"], k, r) for k in SET_EXTRA_K for r in SET_RADII]
+    if optima:
+        cells += panel_optima()
     out = []
-    for design, k, r in cells:
-        p1, p2 = CONFIGURATIONS[design]
+    for design, p1, p2, k, r in cells:
         x_box, _ = bounding_box(p1, p2)
         out += [(design, p1, p2, k, r, float(x)) for x in offsets(x_box, r, SET_DX)]
     return out
@@ -834,7 +857,8 @@ def set_provenance(engines: tuple[str, ...] = ENGINES,
         "engines": list(engines), "settings": {e: asdict(settings[e]) for e in engines},
         "options": asdict(Options()),
         "set": {"designs": list(SET_DESIGNS), "radii": list(SET_RADII), "dx": SET_DX,
-                "extra_k": list(SET_EXTRA_K), "k": 0.1, "mu": 2.0},
+                "extra_k": list(SET_EXTRA_K), "k": 0.1, "mu": 2.0,
+                "panel_optima": [list(o) for o in panel_optima()]},
     }
 
 
@@ -990,7 +1014,7 @@ def convergence_subset(n: int = 30) -> list[tuple]:
     first within a kind's share)."""
     from .simulate import simulate_batch
 
-    grasps = designed_set()
+    grasps = designed_set(optima=False)  # the subset chosen before the optima joined the set
     a = np.array([g[1:] for g in grasps])
     res = simulate_batch(a[:, 0], a[:, 1], a[:, 2], 2.0, a[:, 3], a[:, 4])
     kinds: dict[tuple[int, int], list[int]] = {}

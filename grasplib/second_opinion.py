@@ -59,6 +59,7 @@ __all__ = [
     "MIN_STUCK",
     "STICK_EPS",
     "KEEP_TOL",
+    "cache_path",
     "set_size",
     "contact_kind",
     "engine_ran",
@@ -120,6 +121,20 @@ _SUCCESS = (Outcome.ENVELOPING, Outcome.LINK1_WRAP)
 
 def _outcome_label(code: int) -> str:
     return Outcome(int(code)).label
+
+
+def cache_path(name: str = "engines_set.npz") -> Path:
+    """The engines' cache ``name`` to read (``engines_set.npz``, ``engines_convergence.npz``):
+    in a source checkout ``data/``; installed, the user cache directory's copy (written by
+    ``python -m grasplib engines``) if there is one, else the copy shipped in the package
+    (read only). The path is returned even where no file exists."""
+    from .sweep import DATA_DIR, SHIPPED_DATA_DIR, user_cache_dir
+
+    if (DATA_DIR.parent / "pyproject.toml").is_file() and DATA_DIR.is_dir():
+        return DATA_DIR / name
+    own = user_cache_dir() / name
+    shipped = SHIPPED_DATA_DIR / name
+    return own if own.is_file() or not shipped.is_file() else shipped
 
 
 def set_size(s: Mapping[str, np.ndarray]) -> int:

@@ -20,7 +20,12 @@ import pytest
 pytest.importorskip("mujoco")
 pytest.importorskip("pymunk")
 
-from grasplib import Finger, Options, simulate  # noqa: E402
+from grasplib import (  # noqa: E402
+    Finger,
+    Options,
+    simulate,
+    studies,  # noqa: E402
+)
 from grasplib import contact as C  # noqa: E402
 from grasplib import engines as E  # noqa: E402
 
@@ -184,8 +189,19 @@ def test_designed_set_and_cli(tmp_path):
     from grasplib.__main__ import main
 
     grasps = E.designed_set()
-    assert len(grasps) == 831
-    assert {g[0] for g in grasps} == set("ABCDEF")
+    base = E.designed_set(optima=False)
+    assert len(base) == 831 and grasps[:831] == base
+    assert {g[0] for g in base} == set("ABCDEF")
+    # the Fig. 5 panel optima: one cell per (k1/k2, r) panel, its best cell of the sweep
+    optima = E.panel_optima()
+    assert sorted((o[3], o[4]) for o in optima) == [
+        (k, r) for k in (0.1, 1.0, 10.0) for r in (0.1, 0.5, 0.9)]
+    sweep = studies.study_sweep("length")
+    for _, p1, p2, k, r in optima:
+        panel = sweep.panel(k, r)["x_c_max"]
+        assert panel[list(sweep.axes["phi1"]).index(p1),
+                     list(sweep.axes["phi2"]).index(p2)] == np.nanmax(panel)
+    assert {g[0] for g in grasps[831:]} == {o[0] for o in optima}
     assert {(g[3], g[4]) for g in grasps if g[0] == "A"} == {
         (k, r) for k in (0.1, 1.0, 10.0) for r in (0.1, 0.5, 0.9)}
     out = tmp_path / "set.npz"
@@ -218,3 +234,15 @@ def test_convergence_variants():
         E.variant("pymunk", "faster")
     sub = E.convergence_subset()
     assert 25 <= len(sub) <= 40 and len({g[0] for g in sub}) >= 5
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_first_contact_on_link1_is_decided_by_the_wrap_test_even_when_flat(engine):
+    """A finger lying on the robot's face at rest (phi1 = 0, a Fig. 5 panel optimum at
+    k1/k2 = 10, r = 0.5) touched first on link 1: grasplib decides the wrap at once; the
+    engine's reading must not call the untouched finger 'pushed flat'."""
+    f = Finger(0.0, 25.0, 10.0)
+    g = simulate(f, 0.5, 0.3)
+    assert g.first_contact == "link1" and g.outcome == "link1_wrap"
+    e = E.run(engine, f, 0.5, 0.3)
+    assert (e.first_contact, e.outcome) == ("link1", "link1_wrap")

@@ -501,7 +501,8 @@ w = sw.load_sweep("width", recompute=False)
 small = sw.load_sweep("length", phi1=(60.0,), phi2=(0.0,), k_ratio=(10.0,), r=(0.5,),
                       jobs=1, progress=False)       # not shipped: recomputed, cached per user
 gr = grasplib.grasp_range(grasplib.Finger(25, 45, 0.1), 0.5)
-print(json.dumps({"paths": paths, "shape": list(s["x_c_max"].shape),
+import grasplib.second_opinion as so
+print(json.dumps({"engines": str(so.cache_path()), "paths": paths, "shape": list(s["x_c_max"].shape),
                   "width": list(w["x_c_max"].shape), "written": str(sw.default_path("length")),
                   "small": float(small["x_c_max"].ravel()[0]), "range": gr.x_c_max}))
 """
@@ -526,7 +527,8 @@ def test_installed_wheel_finds_the_caches_and_never_writes_into_site_packages(tm
                    capture_output=True)
     (wheel,) = (tmp_path / "wheel").glob("grasplib-*.whl")
     with zipfile.ZipFile(wheel) as zf:
-        assert {"grasplib/data/sweep_length.npz", "grasplib/data/sweep_width.npz"} \
+        assert {f"grasplib/data/{n}.npz" for n in ("sweep_length", "sweep_width",
+                                                  "engines_set", "engines_convergence")} \
             <= set(zf.namelist())
     site = tmp_path / "site"
     subprocess.run([*pip, "install", "--no-deps", "--no-compile", "--target", str(site),
@@ -552,6 +554,7 @@ def test_installed_wheel_finds_the_caches_and_never_writes_into_site_packages(tm
     assert out["paths"] == [str(xdg / "grasplib" / "sweep_length.npz"),
                             str(site / "grasplib" / "data" / "sweep_length.npz")]
     assert out["shape"] == [3, 3, 19, 19] and out["width"] == [3, 3, 19, 21]
+    assert out["engines"] == str(site / "grasplib" / "data" / "engines_set.npz")
     assert out["written"] == str(xdg / "grasplib" / "sweep_length.npz")
     assert (xdg / "grasplib" / "sweep_length.npz").exists() and out["small"] == 0.41
     assert out["range"] == pytest.approx(0.79)  # design A, r 0.5 (paper Table 3: 0.79)
