@@ -20,20 +20,28 @@ in a second or two. The first function
 compiled in a process says so on stderr, once, so that a chapter or a widget that waits for
 it tells the reader why.
 
+* a cached function is keyed by the source of *every* grasplib module with compiled functions
+  (:func:`sources_digest`), not only by its own file: its machine code embeds the functions
+  it calls, which numba's cache does not track across files (a change to
+  ``engine/cases.py`` alone would otherwise leave ``engine/travel.py``'s cached stepping loop
+  running the old cases).
+
 With ``NUMBA_DISABLE_JIT=1`` the functions run as plain Python (for a debugger).
 """
 
 from __future__ import annotations
 
+import hashlib
 import sys
 import warnings
 from collections.abc import Callable
+from pathlib import Path
 
 from numba import njit
 from numba.core.caching import FunctionCache
 from numba.core.dispatcher import Dispatcher
 
-__all__ = ["JIT_OPTIONS", "CacheWarning", "jit", "jit_parallel"]
+__all__ = ["JIT_OPTIONS", "CacheWarning", "jit", "jit_parallel", "sources_digest"]
 
 #: compile options of every grasplib function (see the module docstring)
 JIT_OPTIONS = {"error_model": "numpy", "nogil": True}
@@ -58,8 +66,27 @@ def _note_compile() -> None:
               "runs load it from numba's cache)", file=sys.stderr, flush=True)
 
 
+def sources_digest(root: Path | None = None) -> str:
+    """SHA-256 over the modules of the package folder ``root`` (default grasplib's) that use
+    this compiler (every ``*.py`` below it whose source imports ``_jit``), in path order."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        text = path.read_bytes()
+        if b"_jit import" in text or path.name == "_jit.py":
+            h.update(path.relative_to(root).as_posix().encode() + b"\0" + text + b"\0")
+    return h.hexdigest()
+
+
+_SOURCES = sources_digest()
+
+
 class _SafeCache(FunctionCache):
-    """numba's function cache; a file it cannot load or save is discarded, not raised."""
+    """numba's function cache, keyed by :func:`sources_digest` too; a file it cannot load or
+    save is discarded, not raised."""
+
+    def _index_key(self, sig, codegen):
+        return (*super()._index_key(sig, codegen), _SOURCES)
 
     def load_overload(self, sig, target_context):
         try:

@@ -261,3 +261,26 @@ def test_thread_pool_callers_get_the_serial_results(threads, parallel_calls):
     assert 1 <= len(parallel_calls) <= len(batches)
     for k, (got, want) in enumerate(zip(pooled, serial, strict=True)):
         _assert_same(got, want, f"pool batch {k}")
+
+
+def test_small_solver_matches_lapack_within_its_error_bound():
+    """``cases.solve_small`` (Gaussian elimination with partial pivoting, used by the
+    Newton iterations) against ``numpy.linalg.solve`` on random 2 x 2 and 4 x 4 systems:
+    both are backward stable, so they agree within a few ``eps * cond(a)`` relative; the
+    determinant to the same order; a singular matrix gives 0."""
+    from grasplib.engine.cases import solve_small
+
+    rng = np.random.default_rng(3)
+    eps = np.finfo(float).eps
+    for n in (2, 4):
+        for _ in range(200):
+            a = rng.normal(size=(n, n))
+            b = rng.normal(size=n)
+            x_ref = np.linalg.solve(a, b)
+            lu, x = a.copy(), b.copy()
+            det = solve_small(lu, x)
+            cond = np.linalg.cond(a)
+            assert np.linalg.norm(x - x_ref) <= 50 * n * eps * cond * np.linalg.norm(x_ref)
+            assert det == pytest.approx(np.linalg.det(a), rel=50 * n * eps * cond)
+    sing = np.array([[1.0, 2.0], [2.0, 4.0]])
+    assert solve_small(sing, np.array([1.0, 1.0])) == 0.0

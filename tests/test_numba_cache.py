@@ -104,3 +104,21 @@ def test_cache_errors_are_warnings(monkeypatch, kind):
         assert f(np.float64(1.5)) == 3.0
         assert f(np.int64(2)) == 4.0  # a second signature: no second warning
     assert len(record) == 1
+
+
+def test_a_change_to_any_compiled_module_changes_every_cache_key(tmp_path):
+    """numba keys a cached function by its own file only, but its machine code embeds its
+    callees from other files: grasplib keys every function by all modules with compiled
+    code (``_jit.sources_digest``). A change to one of them (``engine/cases.py``) changes
+    the key; a change to a module without compiled code (``design.py``) does not."""
+    from grasplib._jit import sources_digest
+
+    pkg = tmp_path / "grasplib"
+    shutil.copytree(ROOT / "grasplib", pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    before = sources_digest(pkg)
+    assert before == sources_digest(ROOT / "grasplib")
+    (pkg / "design.py").write_text((pkg / "design.py").read_text() + "\n# a comment\n")
+    assert sources_digest(pkg) == before
+    cases = pkg / "engine" / "cases.py"
+    cases.write_text(cases.read_text() + "\n# a comment\n")
+    assert sources_digest(pkg) != before

@@ -261,10 +261,51 @@ def _tip_slide_jacobian(p, z, sigma, derived):
 
 
 @jit
+def solve_small(a, b):
+    """Solve ``a x = b`` for a small square system in place (``a`` becomes its LU factors,
+    ``b`` the solution) by Gaussian elimination with partial pivoting, as LAPACK's
+    ``dgesv``; returns the determinant of ``a`` (0 where a pivot is 0; NaN propagates).
+
+    Written out rather than ``np.linalg.solve``: for the engine's 2 x 2 and 4 x 4 Newton
+    systems the LAPACK call, its array copies and the BLAS threads it wakes cost more than
+    the arithmetic.
+    """
+    n = b.shape[0]
+    det = 1.0
+    for k in range(n):
+        piv, big = k, abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                piv, big = i, abs(a[i, k])
+        if piv != k:
+            for j in range(n):
+                a[k, j], a[piv, j] = a[piv, j], a[k, j]
+            b[k], b[piv] = b[piv], b[k]
+            det = -det
+        d = a[k, k]
+        det *= d
+        if d == 0.0:
+            return 0.0
+        for i in range(k + 1, n):
+            m = a[i, k] / d
+            a[i, k] = m
+            for j in range(k + 1, n):
+                a[i, j] -= m * a[k, j]
+            b[i] -= m * b[k]
+    for k in range(n - 1, -1, -1):
+        acc = b[k]
+        for j in range(k + 1, n):
+            acc -= a[k, j] * b[j]
+        b[k] = acc / a[k, k]
+    return det
+
+
+@jit
 def solve_tip_slide(p, y, z0, sigma, derived, maxit, tol=1e-12):
     """Sliding-tip equilibrium by Newton from ``z0 = (theta1, theta2, alpha, f_N)``, steps
     clipped to 0.5; returns ``(z, converged)`` (validity: :func:`tip_slide_valid`)."""
     z = z0.copy()
+    step = np.empty(4)
     ok = False
     best, since = np.inf, 0.0
     full = 1.0
@@ -280,13 +321,10 @@ def solve_tip_slide(p, y, z0, sigma, derived, maxit, tol=1e-12):
         if conv or not finite or stalled:
             break
         jac = _tip_slide_jac(p, z, sigma, derived, parts)
-        det = np.linalg.det(jac) if np.all(np.isfinite(jac)) else _NAN
-        if math.isfinite(det) and abs(det) > 1e-300:
-            rhs = np.empty(4)
-            rhs[0], rhs[1], rhs[2], rhs[3] = -f[0], -f[1], -f[2], -f[3]
-            step = np.linalg.solve(jac, rhs)
-        else:
-            step = np.full(4, _NAN)
+        step[0], step[1], step[2], step[3] = -f[0], -f[1], -f[2], -f[3]
+        det = solve_small(jac, step) if np.all(np.isfinite(jac)) else _NAN
+        if not (math.isfinite(det) and abs(det) > 1e-300):
+            step[:] = _NAN
         full = 1.0
         for k in range(4):
             if not abs(step[k]) <= 0.5:
@@ -605,12 +643,11 @@ def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7
     ok = False
     best, since = np.inf, 0.0
     full = True
-    f = np.empty(2)
+    step = np.empty(2)
     jac = np.empty((2, 2))
     for _ in range(maxit):
         at = _link2_shape_at(p, y, z[1])
         f0, f1, _, _ = _link2_shape_res(p, z[0], at)
-        f[0], f[1] = f0, f1
         conv = abs(f0) < tol and abs(f1) < tol
         if conv:
             ok = True
@@ -623,11 +660,10 @@ def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7
         jac[0, 0], jac[1, 0] = (g0 - f0) / eps, (g1 - f1) / eps
         g0, g1, _, _ = _link2_shape_state(p, y, z[0], z[1] + eps)
         jac[0, 1], jac[1, 1] = (g0 - f0) / eps, (g1 - f1) / eps
-        det = np.linalg.det(jac) if np.all(np.isfinite(jac)) else _NAN
-        if math.isfinite(det) and abs(det) > 1e-300:
-            step = np.linalg.solve(jac, -f)
-        else:
-            step = np.full(2, _NAN)
+        step[0], step[1] = -f0, -f1
+        det = solve_small(jac, step) if np.all(np.isfinite(jac)) else _NAN
+        if not (math.isfinite(det) and abs(det) > 1e-300):
+            step[:] = _NAN
         full = abs(step[0]) <= dz_max and abs(step[1]) <= dz_max
         z[0] = z[0] + _clip(step[0], -dz_max, dz_max)
         z[1] = z[1] + _clip(step[1], -dz_max, dz_max)
