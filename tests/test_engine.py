@@ -284,3 +284,21 @@ def test_small_solver_matches_lapack_within_its_error_bound():
             assert det == pytest.approx(np.linalg.det(a), rel=50 * n * eps * cond)
     sing = np.array([[1.0, 2.0], [2.0, 4.0]])
     assert solve_small(sing, np.array([1.0, 1.0])) == 0.0
+
+
+def test_the_scalar_2x2_solver_is_the_array_one():
+    """``cases._solve2`` does what ``solve_small`` does on a 2 x 2 system, the same
+    operations in the same order; compared within 4 eps cond (the two are separately
+    compiled functions: no bit-for-bit claim)."""
+    from grasplib.engine.cases import _solve2, solve_small
+
+    rng = np.random.default_rng(4)
+    eps = np.finfo(float).eps
+    for _ in range(500):
+        a, b = rng.normal(size=(2, 2)), rng.normal(size=2)
+        lu, x = a.copy(), b.copy()
+        det = solve_small(lu, x)
+        x0, x1, d = _solve2(a[0, 0], a[0, 1], a[1, 0], a[1, 1], b[0], b[1])
+        tol = 4 * eps * np.linalg.cond(a)
+        assert np.hypot(x0 - x[0], x1 - x[1]) <= tol * np.hypot(*x)
+        assert d == pytest.approx(det, rel=tol)

@@ -635,19 +635,38 @@ def _link2_shape_state(p, y, s, t):
 
 
 @jit
+def _solve2(a00, a01, a10, a11, b0, b1):
+    """:func:`solve_small` for a 2 x 2 system in scalars (the same operations in the same
+    order, no arrays): ``(x0, x1, det)``."""
+    if abs(a10) > abs(a00):
+        a00, a01, a10, a11, b0, b1 = a10, a11, a00, a01, b1, b0
+        det = -1.0
+    else:
+        det = 1.0
+    det *= a00
+    if a00 == 0.0:
+        return _NAN, _NAN, 0.0
+    m = a10 / a00
+    a11 -= m * a01
+    b1 -= m * b0
+    det *= a11
+    if a11 == 0.0:
+        return _NAN, _NAN, 0.0
+    x1 = b1 / a11
+    return (b0 - a01 * x1) / a00, x1, det
+
+
+@jit
 def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7):
     """2-D Newton in ``(s, t)`` with a forward-difference Jacobian, clipped steps and the
     stall rule (a clipped step counts half): ``(s, t, ok)``."""
-    z = np.empty(2)
-    z[0], z[1] = s0, t0
+    zs, zt = s0, t0
     ok = False
     best, since = np.inf, 0.0
     full = True
-    step = np.empty(2)
-    jac = np.empty((2, 2))
     for _ in range(maxit):
-        at = _link2_shape_at(p, y, z[1])
-        f0, f1, _, _ = _link2_shape_res(p, z[0], at)
+        at = _link2_shape_at(p, y, zt)
+        f0, f1, _, _ = _link2_shape_res(p, zs, at)
         conv = abs(f0) < tol and abs(f1) < tol
         if conv:
             ok = True
@@ -656,18 +675,20 @@ def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7
         if conv or not (math.isfinite(f0) and math.isfinite(f1)) or stalled:
             break
         # the columns: s moved (the boundary point is the same), then t moved
-        g0, g1, _, _ = _link2_shape_res(p, z[0] + eps, at)
-        jac[0, 0], jac[1, 0] = (g0 - f0) / eps, (g1 - f1) / eps
-        g0, g1, _, _ = _link2_shape_state(p, y, z[0], z[1] + eps)
-        jac[0, 1], jac[1, 1] = (g0 - f0) / eps, (g1 - f1) / eps
-        step[0], step[1] = -f0, -f1
-        det = solve_small(jac, step) if np.all(np.isfinite(jac)) else _NAN
+        g0, g1, _, _ = _link2_shape_res(p, zs + eps, at)
+        j00, j10 = (g0 - f0) / eps, (g1 - f1) / eps
+        g0, g1, _, _ = _link2_shape_state(p, y, zs, zt + eps)
+        j01, j11 = (g0 - f0) / eps, (g1 - f1) / eps
+        finite = (math.isfinite(j00) and math.isfinite(j01) and math.isfinite(j10)
+                  and math.isfinite(j11))
+        ds, dt, det = _solve2(j00, j01, j10, j11, -f0, -f1) if finite else (_NAN, _NAN,
+                                                                              _NAN)
         if not (math.isfinite(det) and abs(det) > 1e-300):
-            step[:] = _NAN
-        full = abs(step[0]) <= dz_max and abs(step[1]) <= dz_max
-        z[0] = z[0] + _clip(step[0], -dz_max, dz_max)
-        z[1] = z[1] + _clip(step[1], -dz_max, dz_max)
-    return z[0], z[1], ok
+            ds, dt = _NAN, _NAN
+        full = abs(ds) <= dz_max and abs(dt) <= dz_max
+        zs = zs + _clip(ds, -dz_max, dz_max)
+        zt = zt + _clip(dt, -dz_max, dz_max)
+    return zs, zt, ok
 
 
 @jit
