@@ -302,3 +302,26 @@ def test_the_scalar_2x2_solver_is_the_array_one():
         tol = 4 * eps * np.linalg.cond(a)
         assert np.hypot(x0 - x[0], x1 - x[1]) <= tol * np.hypot(*x)
         assert d == pytest.approx(det, rel=tol)
+
+
+@pytest.mark.parametrize("shape", [(1.0, 0.6, 0.3, 2.0), (1.0, 0.3, 0.7, 2.0),
+                                   (2.0, 0.6, 0.3, 4.0), (2.0, 0.5, 0.5, 2.5)])
+def test_link2_shape_jacobian_matches_central_differences(shape):
+    """The analytic Jacobian of the link-2 residuals on a general shape against central
+    differences (step 1e-6: truncation ~1e-12, round-off ~1e-10 of the residuals' scale)."""
+    from grasplib.engine import cases as K
+
+    rng = np.random.default_rng(5)
+    p = np.array([25.0, 45.0, 0.1, 1.0, 2.0, 0.5, 0.4, 1.0, 1.8, 1.0, *shape])
+    p[:2] = np.radians(p[:2])
+    h = 1e-6
+    for _ in range(50):
+        y, s, t = rng.uniform(0.0, 0.5), rng.uniform(0.05, 0.95), rng.uniform(-1.0, 2.5)
+        at = K._link2_shape_at(p, y, t)
+        jac = np.array(K._link2_shape_jac(p, s, t, at)).reshape(2, 2)
+        fd = np.empty((2, 2))
+        for j, (ds, dt) in enumerate(((h, 0.0), (0.0, h))):
+            fp = K._link2_shape_state(p, y, s + ds, t + dt)[:2]
+            fm = K._link2_shape_state(p, y, s - ds, t - dt)[:2]
+            fd[:, j] = (np.array(fp) - np.array(fm)) / (2 * h)
+        np.testing.assert_allclose(jac, fd, rtol=1e-5, atol=1e-6)

@@ -56,6 +56,7 @@ from .objects import (
     param_of_normal,
     point,
     ring_angle,
+    second_derivs,
     tangent,
     tangent_from,
 )
@@ -635,6 +636,39 @@ def _link2_shape_state(p, y, s, t):
 
 
 @jit
+def _link2_shape_jac(p, s, t, at):
+    """Jacobian ``(d/ds, d/dt)`` of the residuals of :func:`_link2_shape_res` at ``(s, t)``
+    (``at`` from :func:`_link2_shape_at` at ``t``): ``(j00, j01, j10, j11)``. Along ``s``
+    joint 2 moves back along link 2; along ``t`` the boundary point moves by the tangent and
+    link 2 turns with the normal, at the rate ``(X' Y'' - Y' X'') / (X'^2 + Y'^2)``."""
+    phi1, phi2, k1, k2, mu, _, _, l, _, _ = _params(p)
+    tx, ty, q2, c2, s2 = at
+    _, _, dx, dy, ddx, ddy = second_derivs(shape_of(p), t)
+    dq2 = (dx * ddy - dy * ddx) / (dx * dx + dy * dy)
+    j2x, j2y = tx - s * c2, ty - s * s2
+    rho2 = j2x * j2x + j2y * j2y
+    rho = np.sqrt(rho2)
+    q1 = np.arctan2(j2y, j2x)
+    gamma = wrap(q2 - q1)
+    th1, th2 = q1 - phi1, gamma - phi2
+    cg, sg = np.cos(gamma), np.sin(gamma)
+    lever = l * cg + s + mu * l * sg
+    dlever = l * (mu * cg - sg)  # d lever / d gamma
+    # d/ds: J2 moves by -(cos q2, sin q2)
+    ax, ay = -c2, -s2
+    dq1 = (j2x * ay - j2y * ax) / rho2
+    j00 = (j2x * ax + j2y * ay) / rho / l
+    j10 = (k1 * th1 + s * k1 * dq1 - k2 * (-dq1 * lever + th2 * (1.0 - dlever * dq1))) / k2
+    # d/dt: J2 moves by P' + s (sin q2, -cos q2) dq2
+    bx, by = dx + s * s2 * dq2, dy - s * c2 * dq2
+    dq1 = (j2x * by - j2y * bx) / rho2
+    dg = dq2 - dq1
+    j01 = (j2x * bx + j2y * by) / rho / l
+    j11 = (s * k1 * dq1 - k2 * (dg * lever + th2 * dlever * dg)) / k2
+    return j00, j01, j10, j11
+
+
+@jit
 def _solve2(a00, a01, a10, a11, b0, b1):
     """:func:`solve_small` for a 2 x 2 system in scalars (the same operations in the same
     order, no arrays): ``(x0, x1, det)``."""
@@ -657,9 +691,9 @@ def _solve2(a00, a01, a10, a11, b0, b1):
 
 
 @jit
-def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7):
-    """2-D Newton in ``(s, t)`` with a forward-difference Jacobian, clipped steps and the
-    stall rule (a clipped step counts half): ``(s, t, ok)``."""
+def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25):
+    """2-D Newton in ``(s, t)`` with the analytic Jacobian (:func:`_link2_shape_jac`),
+    clipped steps and the stall rule (a clipped step counts half): ``(s, t, ok)``."""
     zs, zt = s0, t0
     ok = False
     best, since = np.inf, 0.0
@@ -674,11 +708,7 @@ def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25, eps=1e-7
                                         1.0 if full else 0.5)
         if conv or not (math.isfinite(f0) and math.isfinite(f1)) or stalled:
             break
-        # the columns: s moved (the boundary point is the same), then t moved
-        g0, g1, _, _ = _link2_shape_res(p, zs + eps, at)
-        j00, j10 = (g0 - f0) / eps, (g1 - f1) / eps
-        g0, g1, _, _ = _link2_shape_state(p, y, zs, zt + eps)
-        j01, j11 = (g0 - f0) / eps, (g1 - f1) / eps
+        j00, j01, j10, j11 = _link2_shape_jac(p, zs, zt, at)
         finite = (math.isfinite(j00) and math.isfinite(j01) and math.isfinite(j10)
                   and math.isfinite(j11))
         ds, dt, det = _solve2(j00, j01, j10, j11, -f0, -f1) if finite else (_NAN, _NAN,
