@@ -318,7 +318,10 @@ def test_link2_shape_jacobian_matches_central_differences(shape):
     for _ in range(50):
         y, s, t = rng.uniform(0.0, 0.5), rng.uniform(0.05, 0.95), rng.uniform(-1.0, 2.5)
         at = K._link2_shape_at(p, y, t)
-        jac = np.array(K._link2_shape_jac(p, s, t, at)).reshape(2, 2)
+        out = K._link2_shape_res_jac(p, s, t, at)
+        np.testing.assert_allclose(out[:2], K._link2_shape_res(p, s, at)[:2], rtol=0,
+                                   atol=1e-15)
+        jac = np.array(out[2:]).reshape(2, 2)
         fd = np.empty((2, 2))
         for j, (ds, dt) in enumerate(((h, 0.0), (0.0, h))):
             fp = K._link2_shape_state(p, y, s + ds, t + dt)[:2]

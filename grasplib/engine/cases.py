@@ -57,7 +57,6 @@ from .objects import (
     point,
     ring_angle,
     second_derivs,
-    tangent,
     tangent_from,
 )
 
@@ -234,9 +233,9 @@ def _tip_slide_jac(p, z, sigma, derived, parts):
     if sh[0] == CIRCLE:
         dnu = 1.0
         dpx, dpy = r * cal, r * sal
-    else:  # the normal turns at the rate d nu / dt (a central difference)
-        dnu = wrap(normal_angle(sh, al + 1e-6) - normal_angle(sh, al - 1e-6)) / 2e-6
-        dpx, dpy = tangent(sh, al)
+    else:  # the normal turns with the tangent: d nu / dt = (X' Y'' - Y' X'') / |P'|^2
+        _, _, dpx, dpy, ddx, ddy = second_derivs(sh, al)
+        dnu = (dpx * ddy - dpy * ddx) / (dpx * dpx + dpy * dpy)
     a2 = c2 - sigma * mu * s2
     da2 = -s2 - sigma * mu * c2
     a1 = c1 - sigma * mu * s1
@@ -636,23 +635,25 @@ def _link2_shape_state(p, y, s, t):
 
 
 @jit
-def _link2_shape_jac(p, s, t, at):
-    """Jacobian ``(d/ds, d/dt)`` of the residuals of :func:`_link2_shape_res` at ``(s, t)``
-    (``at`` from :func:`_link2_shape_at` at ``t``): ``(j00, j01, j10, j11)``. Along ``s``
-    joint 2 moves back along link 2; along ``t`` the boundary point moves by the tangent and
-    link 2 turns with the normal, at the rate ``(X' Y'' - Y' X'') / (X'^2 + Y'^2)``."""
+def _link2_shape_res_jac(p, s, t, at):
+    """The residuals of :func:`_link2_shape_res` at ``(s, t)`` (``at`` from
+    :func:`_link2_shape_at` at ``t``) and their Jacobian in ``(s, t)``, sharing the
+    trigonometry: ``(f0, f1, j00, j01, j10, j11)``. Along ``s`` joint 2 moves back along link
+    2; along ``t`` the boundary point moves by the tangent and link 2 turns with the normal,
+    at the rate ``(X' Y'' - Y' X'') / (X'^2 + Y'^2)``."""
     phi1, phi2, k1, k2, mu, _, _, l, _, _ = _params(p)
     tx, ty, q2, c2, s2 = at
-    _, _, dx, dy, ddx, ddy = second_derivs(shape_of(p), t)
-    dq2 = (dx * ddy - dy * ddx) / (dx * dx + dy * dy)
     j2x, j2y = tx - s * c2, ty - s * s2
-    rho2 = j2x * j2x + j2y * j2y
-    rho = np.sqrt(rho2)
     q1 = np.arctan2(j2y, j2x)
     gamma = wrap(q2 - q1)
     th1, th2 = q1 - phi1, gamma - phi2
     cg, sg = np.cos(gamma), np.sin(gamma)
     lever = l * cg + s + mu * l * sg
+    rho = np.hypot(j2x, j2y)
+    f0, f1 = (rho - l) / l, (s * k1 * th1 - k2 * th2 * lever) / k2
+    _, _, dx, dy, ddx, ddy = second_derivs(shape_of(p), t)
+    dq2 = (dx * ddy - dy * ddx) / (dx * dx + dy * dy)
+    rho2 = j2x * j2x + j2y * j2y
     dlever = l * (mu * cg - sg)  # d lever / d gamma
     # d/ds: J2 moves by -(cos q2, sin q2)
     ax, ay = -c2, -s2
@@ -665,7 +666,7 @@ def _link2_shape_jac(p, s, t, at):
     dg = dq2 - dq1
     j01 = (j2x * bx + j2y * by) / rho / l
     j11 = (s * k1 * dq1 - k2 * (dg * lever + th2 * dlever * dg)) / k2
-    return j00, j01, j10, j11
+    return f0, f1, j00, j01, j10, j11
 
 
 @jit
@@ -692,15 +693,14 @@ def _solve2(a00, a01, a10, a11, b0, b1):
 
 @jit
 def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25):
-    """2-D Newton in ``(s, t)`` with the analytic Jacobian (:func:`_link2_shape_jac`),
+    """2-D Newton in ``(s, t)`` with the analytic Jacobian (:func:`_link2_shape_res_jac`),
     clipped steps and the stall rule (a clipped step counts half): ``(s, t, ok)``."""
     zs, zt = s0, t0
     ok = False
     best, since = np.inf, 0.0
     full = True
     for _ in range(maxit):
-        at = _link2_shape_at(p, y, zt)
-        f0, f1, _, _ = _link2_shape_res(p, zs, at)
+        f0, f1, j00, j01, j10, j11 = _link2_shape_res_jac(p, zs, zt, _link2_shape_at(p, y, zt))
         conv = abs(f0) < tol and abs(f1) < tol
         if conv:
             ok = True
@@ -708,7 +708,6 @@ def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25):
                                         1.0 if full else 0.5)
         if conv or not (math.isfinite(f0) and math.isfinite(f1)) or stalled:
             break
-        j00, j01, j10, j11 = _link2_shape_jac(p, zs, zt, at)
         finite = (math.isfinite(j00) and math.isfinite(j01) and math.isfinite(j10)
                   and math.isfinite(j11))
         ds, dt, det = _solve2(j00, j01, j10, j11, -f0, -f1) if finite else (_NAN, _NAN,
