@@ -37,11 +37,12 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
-from numba import njit
+from numba import njit, types
 from numba.core.caching import FunctionCache
 from numba.core.dispatcher import Dispatcher
+from numba.extending import intrinsic, overload
 
-__all__ = ["JIT_OPTIONS", "CacheWarning", "jit", "jit_parallel", "sources_digest"]
+__all__ = ["JIT_OPTIONS", "CacheWarning", "borrow", "jit", "jit_parallel", "sources_digest"]
 
 #: compile options of every grasplib function (see the module docstring)
 JIT_OPTIONS = {"error_model": "numpy", "nogil": True}
@@ -144,3 +145,35 @@ def jit_parallel(func: Callable) -> Callable:
     """:func:`jit` with numba's ``parallel=True`` (loops over ``numba.prange`` run on
     numba's threads; see :func:`grasplib.engine.threads`)."""
     return _compile(func, parallel=True)
+
+
+def borrow(a):
+    """``a`` itself; in compiled code, a view of the array ``a`` that owns no reference.
+
+    A compiled function that receives an array increments the array's reference count on
+    entry and decrements it on exit, with atomic instructions (``NRT_incref`` /
+    ``NRT_decref``); the stepping loop passes its state arrays down some ten calls deep
+    thousands of times a grasp, and those instructions took about 40 % of the engine's time
+    on the issue set (profiled on a 2-core AMD EPYC). A borrowed view has a null memory-info
+    pointer, for which both are no-ops. It must not outlive ``a``: borrow only arrays that
+    the caller keeps alive for the whole call (not a temporary allocated in the same
+    function, which numba frees right after its last use).
+    """
+    return a
+
+
+@intrinsic
+def _borrowed(typingctx, a):
+    def codegen(context, builder, signature, args):
+        val = args[0]
+        for i in (0, 1):  # the array's meminfo and parent pointers, set to null
+            val = builder.insert_value(val, val.type.elements[i](None), i)
+        return val
+    return a(a), codegen
+
+
+@overload(borrow)
+def _borrow_overload(a):
+    if isinstance(a, types.Array):
+        return lambda a: _borrowed(a)
+    return None

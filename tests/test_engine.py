@@ -328,3 +328,14 @@ def test_link2_shape_jacobian_matches_central_differences(shape):
             fm = K._link2_shape_state(p, y, s - ds, t - dt)[:2]
             fd[:, j] = (np.array(fp) - np.array(fm)) / (2 * h)
         np.testing.assert_allclose(jac, fd, rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize("n, nt", [(1, 2), (7, 2), (300, 2), (301, 3), (16, 16)])
+def test_interleaved_order_is_a_permutation_whose_shares_span_the_batch(n, nt):
+    """The parallel order takes every grasp once, and each thread's contiguous share of it
+    (numba's workqueue layer) reaches from the start of the batch to its end."""
+    order = engine.interleaved(n, nt)
+    assert order.dtype.kind == "i" and np.array_equal(np.sort(order), np.arange(n))
+    for share in np.array_split(order, nt):
+        if share.size > 1:
+            assert share.min() < nt and share.max() >= n - nt

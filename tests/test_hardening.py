@@ -502,8 +502,9 @@ small = sw.load_sweep("length", phi1=(60.0,), phi2=(0.0,), k_ratio=(10.0,), r=(0
                       jobs=1, progress=False)       # not shipped: recomputed, cached per user
 gr = grasplib.grasp_range(grasplib.Finger(25, 45, 0.1), 0.5)
 import grasplib.second_opinion as so
-print(json.dumps({"engines": str(so.cache_path()), "paths": paths, "shape": list(s["x_c_max"].shape),
-                  "width": list(w["x_c_max"].shape), "written": str(sw.default_path("length")),
+print(json.dumps({"engines": str(so.cache_path()), "paths": paths,
+                  "shape": list(s["x_c_max"].shape), "width": list(w["x_c_max"].shape),
+                  "written": str(sw.default_path("length")),
                   "small": float(small["x_c_max"].ravel()[0]), "range": gr.x_c_max}))
 """
 

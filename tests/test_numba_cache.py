@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -62,7 +63,7 @@ def test_damaged_cache_is_discarded_and_rebuilt(tmp_path):
                for p in cached}
     compiled = {_module(p.parent.relative_to(ROOT / "grasplib"), p.stem)
                 for p in (ROOT / "grasplib").glob("**/*.py")
-                if "_jit import jit" in p.read_text(encoding="utf-8")}
+                if re.search(r"_jit import .*\bjit\b", p.read_text(encoding="utf-8"))}
     engine = {m for m in compiled if m.startswith("engine.")}
     # every module of the engine is cached (the run uses them all), and only compiled
     # modules are (files a deleted module left in a working copy's __pycache__ aside)

@@ -37,12 +37,13 @@ from .travel import HISTORY_FIELDS, N_ROWS, S_ROWS, new_state, run_parallel, run
 
 __all__ = ["CFG_FIELDS", "EVAL_FIELDS", "PARAM_ROWS", "S_ROWS", "N_ROWS", "HISTORY_FIELDS",
            "CIRCLE", "ELLIPSE", "SUPERELLIPSE", "shape_rows", "new_state", "run_batch",
-           "threads"]
+           "threads", "interleaved"]
 
 #: Batches smaller than this run on the calling thread (starting the threads costs more).
 PARALLEL_MIN = 16
-#: Grasps a thread takes at a time: grasps differ in cost by orders of magnitude and a batch
-#: is ordered by configuration, so equal static shares would leave a thread idle.
+#: Grasps a thread takes at a time (a hint: the ``tbb`` and ``omp`` threading layers hand
+#: chunks out dynamically; the default ``workqueue`` layer splits the loop into one
+#: contiguous share per thread whatever the chunk, hence :func:`interleaved`).
 PARALLEL_CHUNK = 4
 _parallel_lock = threading.Lock()
 _threads: int | None = None
@@ -69,6 +70,16 @@ def shape_rows(shape, n: int) -> np.ndarray:
     return np.ascontiguousarray(shape_tuple_columns(shape, n).T)
 
 
+def interleaved(n: int, threads: int) -> np.ndarray:
+    """The order in which a parallel batch takes its ``n`` grasps: every ``threads``-th grasp
+    in turn (``0, t, 2t, ..., 1, t + 1, ...``). A batch is sorted by design and offset, and a
+    grasp's cost follows its offset (a link-1 contact ends at once, a stuck tip walks for
+    thousands of steps), so one contiguous share of the batch per thread leaves threads idle;
+    interleaved, each share samples the whole batch (Ellipse(0.6, 0.3) range on 2 threads:
+    5.35 -> 3.77 ms). The result of each grasp does not depend on the order."""
+    return np.concatenate([np.arange(r, n, threads) for r in range(threads)])
+
+
 def run_batch(P, cfg, S, N, A, W, H) -> None:
     """Run every grasp of the parameter table ``P`` (one row per grasp) with the options
     ``cfg``, changing the state arrays (:func:`new_state`) in place."""
@@ -79,7 +90,7 @@ def run_batch(P, cfg, S, N, A, W, H) -> None:
             numba.set_num_threads(nt)
             chunk = numba.set_parallel_chunksize(PARALLEL_CHUNK)
             try:
-                run_parallel(P, cfg, S, N, A, W, H)
+                run_parallel(P, cfg, S, N, A, W, H, interleaved(P.shape[0], nt))
             finally:
                 numba.set_parallel_chunksize(chunk)
                 numba.set_num_threads(previous)

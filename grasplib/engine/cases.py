@@ -52,6 +52,7 @@ from .objects import (
     _clip,
     _max,
     _min,
+    frame,
     normal_angle,
     param_of_normal,
     point,
@@ -603,12 +604,30 @@ def link2_at_angle(p, y, q1):
 
 @jit
 def _link2_shape_at(p, y, t):
-    """The boundary point of parameter ``t`` and its normal angle (link 2's angle when it is
-    tangent there), with that angle's cosine and sine."""
-    sh = shape_of(p)
-    tx, ty = point(sh, t, p[6], p[8] - y)
-    q2 = normal_angle(sh, t)
-    return tx, ty, q2, np.cos(q2), np.sin(q2)
+    """The boundary point of parameter ``t``, the cosine and sine of its normal angle (link
+    2's angle when it is tangent there), the boundary's first and second derivatives there
+    and ``t`` (:func:`grasplib.engine.objects.frame`: one sine and cosine of ``t``)."""
+    x, yy, dx, dy, ddx, ddy, c2, s2 = frame(shape_of(p), t)
+    return p[6] + x, p[8] - y + yy, c2, s2, dx, dy, ddx, ddy, t
+
+
+@jit
+def _link2_shape_core(p, s, at):
+    """Joint 2 and the residuals of link 2 tangent at ``at`` with the contact at ``s`` from
+    joint 2: ``(f0, f1, q1, th1, th2, cg, sg, lever, j2x, j2y, rho)``. The link-2 angle
+    relative to link 1, ``gamma``, and its cosine and sine come from the unit vectors of the
+    two links; two square roots and one arctangent in all."""
+    phi1, phi2, k1, k2, mu, _, _, l, _, _ = _params(p)
+    tx, ty, c2, s2 = at[0], at[1], at[2], at[3]
+    j2x, j2y = tx - s * c2, ty - s * s2
+    q1 = np.arctan2(j2y, j2x)
+    rho = np.sqrt(j2x * j2x + j2y * j2y)
+    c1, s1 = j2x / rho, j2y / rho
+    cg, sg = c2 * c1 + s2 * s1, s2 * c1 - c2 * s1
+    th1, th2 = q1 - phi1, np.arctan2(sg, cg) - phi2
+    lever = l * cg + s + mu * l * sg
+    f0, f1 = (rho - l) / l, (s * k1 * th1 - k2 * th2 * lever) / k2
+    return f0, f1, q1, th1, th2, cg, sg, lever, j2x, j2y, rho
 
 
 @jit
@@ -616,14 +635,8 @@ def _link2_shape_res(p, s, at):
     """Residuals ``(|J2| - l) / l`` and the joint-1 balance times ``s`` of link 2 tangent at
     the boundary point ``at`` (:func:`_link2_shape_at`) with the contact at ``s`` from joint
     2, and ``(q1, q2)``."""
-    phi1, phi2, k1, k2, mu, _, _, l, _, _ = _params(p)
-    tx, ty, q2, c2, s2 = at
-    j2x, j2y = tx - s * c2, ty - s * s2
-    q1 = np.arctan2(j2y, j2x)
-    gamma = wrap(q2 - q1)
-    th1, th2 = q1 - phi1, gamma - phi2
-    lever = l * np.cos(gamma) + s + mu * l * np.sin(gamma)
-    return ((np.hypot(j2x, j2y) - l) / l, (s * k1 * th1 - k2 * th2 * lever) / k2, q1, q2)
+    f0, f1, q1 = _link2_shape_core(p, s, at)[:3]
+    return f0, f1, q1, normal_angle(shape_of(p), at[8])
 
 
 @jit
@@ -642,16 +655,8 @@ def _link2_shape_res_jac(p, s, t, at):
     2; along ``t`` the boundary point moves by the tangent and link 2 turns with the normal,
     at the rate ``(X' Y'' - Y' X'') / (X'^2 + Y'^2)``."""
     phi1, phi2, k1, k2, mu, _, _, l, _, _ = _params(p)
-    tx, ty, q2, c2, s2 = at
-    j2x, j2y = tx - s * c2, ty - s * s2
-    q1 = np.arctan2(j2y, j2x)
-    gamma = wrap(q2 - q1)
-    th1, th2 = q1 - phi1, gamma - phi2
-    cg, sg = np.cos(gamma), np.sin(gamma)
-    lever = l * cg + s + mu * l * sg
-    rho = np.hypot(j2x, j2y)
-    f0, f1 = (rho - l) / l, (s * k1 * th1 - k2 * th2 * lever) / k2
-    _, _, dx, dy, ddx, ddy = second_derivs(shape_of(p), t)
+    c2, s2, dx, dy, ddx, ddy = at[2], at[3], at[4], at[5], at[6], at[7]
+    f0, f1, q1, th1, th2, cg, sg, lever, j2x, j2y, rho = _link2_shape_core(p, s, at)
     dq2 = (dx * ddy - dy * ddx) / (dx * dx + dy * dy)
     rho2 = j2x * j2x + j2y * j2y
     dlever = l * (mu * cg - sg)  # d lever / d gamma

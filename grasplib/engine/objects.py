@@ -44,7 +44,7 @@ __all__ = [
     "TANGENT_ITERATIONS",
     "point", "tangent", "normal_angle", "param_of_normal", "param_of_point", "support",
     "gauge", "distance", "lower_boundary", "drop_height", "tangent_from", "ring_angle",
-    "half_width", "half_height", "curvature_radius", "second_derivs", "support_parts",
+    "half_width", "half_height", "curvature_radius", "second_derivs", "frame", "support_parts",
     "shape_tuple_columns",
     "map_point", "map_tangent", "map_normal_angle", "map_param_of_normal",
     "map_param_of_point", "map_support", "map_gauge", "map_distance", "map_lower_boundary",
@@ -241,6 +241,39 @@ def second_derivs(sh, t):
     d2g = g * ((n + 1.0) * r * r - dw / total)
     return (a * g * s, -b * g * c, a * (dg * s + g * c), b * (g * s - dg * c),
             a * (d2g * s + 2.0 * dg * c - g * s), b * (2.0 * dg * s + g * c - d2g * c))
+
+
+@jit
+def frame(sh, t):
+    """The boundary's point, derivatives and normal direction at parameter ``t``, sharing one
+    sine and cosine and calling no other trigonometric function: ``(X, Y, X', Y', X'', Y'',
+    cos nu, sin nu)``, the first six as :func:`second_derivs`, the last two the unit vector
+    of the angle :func:`normal_angle` gives (equal to ``cos(nu)``, ``sin(nu)`` up to
+    round-off)."""
+    kind = sh[0]
+    a, b = sh[1], sh[2]
+    s, c = np.sin(t), np.cos(t)
+    if kind == CIRCLE:
+        return a * s, -b * c, a * c, b * s, -a * s, b * c, c, s
+    if kind == ELLIPSE:
+        vx, vy = a * c, b * s
+        h = np.sqrt(vx * vx + vy * vy)
+        return a * s, -b * c, vx, vy, -a * s, b * c, vx / h, vy / h
+    n = sh[3]
+    ps, pc = np.abs(s) ** (n - 2.0), np.abs(c) ** (n - 2.0)
+    ss, cc = s * s, c * c
+    total = ps * ss + pc * cc
+    g = total ** (-1.0 / n)
+    w = s * c * (ps - pc)
+    dw = (cc - ss) * (ps - pc) + (n - 2.0) * (ps * cc + pc * ss)
+    r = w / total
+    dg = -g * r
+    d2g = g * ((n + 1.0) * r * r - dw / total)
+    vx, vy = a * (c * pc), b * (s * ps)  # the gradient: (a sgn(c)|c|^(n-1), b sgn(s)|s|^(n-1))
+    h = np.sqrt(vx * vx + vy * vy)
+    return (a * g * s, -b * g * c, a * (dg * s + g * c), b * (g * s - dg * c),
+            a * (d2g * s + 2.0 * dg * c - g * s), b * (2.0 * dg * s + g * c - d2g * c),
+            vx / h, vy / h)
 
 
 @jit

@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numba import prange
 
-from .._jit import jit, jit_parallel
+from .._jit import borrow, jit, jit_parallel
 from ..codes import Case, ContactKind, Event, Outcome
 from .approach import first_contact
 from .cases import (
@@ -895,14 +895,24 @@ def run_grasp(p, cfg, S, N, A, W, H):
 @jit
 def run_serial(P, cfg, S, N, A, W, H):
     """:func:`run_grasp` for every row of the parameter table ``P`` (one per grasp), on
-    this thread. The state arrays have one row per grasp (:func:`new_state`)."""
+    this thread. The state arrays have one row per grasp (:func:`new_state`); each grasp
+    gets borrowed views of its rows (:func:`grasplib._jit.borrow`: no reference counting in
+    the calls below, the caller holds the arrays)."""
+    c = borrow(cfg)
     for i in range(P.shape[0]):
-        run_grasp(P[i], cfg, S[i], N[i], A[i], W[i], H[i])
+        run_grasp(borrow(P[i]), c, borrow(S[i]), borrow(N[i]), borrow(A[i]), borrow(W[i]),
+                  borrow(H[i]))
 
 
 @jit_parallel
-def run_parallel(P, cfg, S, N, A, W, H):
-    """:func:`run_serial` with the grasps spread over numba's threads (``prange``)."""
-    for i in prange(P.shape[0]):
-        run_grasp(P[i], cfg, S[i], N[i], A[i], W[i], H[i])
+def run_parallel(P, cfg, S, N, A, W, H, order):
+    """:func:`run_serial` with the grasps spread over numba's threads (``prange``), taken in
+    the order ``order`` (a permutation of the rows: numba's default threading layer gives
+    each thread one contiguous share of the loop, so the order decides the balance; see
+    :func:`grasplib.engine.run_batch`)."""
+    c = borrow(cfg)
+    for k in prange(order.shape[0]):
+        i = order[k]
+        run_grasp(borrow(P[i]), c, borrow(S[i]), borrow(N[i]), borrow(A[i]), borrow(W[i]),
+                  borrow(H[i]))
 
