@@ -339,3 +339,25 @@ def test_interleaved_order_is_a_permutation_whose_shares_span_the_batch(n, nt):
     for share in np.array_split(order, nt):
         if share.size > 1:
             assert share.min() < nt and share.max() >= n - nt
+
+
+def test_borrowed_view_is_the_array_without_its_reference():
+    """:func:`grasplib._jit.borrow`: in Python the array itself; in compiled code a view of the
+    same memory (writes reach the owner, reads see it, shape and strides kept) whose
+    memory-info pointer is null, so that passing it on costs no reference counting."""
+    from numba import njit
+
+    from grasplib._jit import borrow
+
+    a = np.arange(6.0).reshape(2, 3)
+    assert borrow(a) is a
+
+    @njit
+    def fill_row(m, i, value):
+        v = borrow(m[i])
+        v[:] = value
+        return v.sum(), v.shape[0], v.strides[0]
+
+    total, size, stride = fill_row(a, 1, 2.5)
+    assert (total, size, stride) == (7.5, 3, 8)
+    np.testing.assert_array_equal(a, [[0.0, 1.0, 2.0], [2.5, 2.5, 2.5]])
