@@ -12,8 +12,8 @@ A *set* is the dict of arrays that :func:`grasplib.engines.load_set` returns: pe
 ``grasplib_continue``, ``pymunk``, ``mujoco``), the fields of
 :data:`grasplib.engines.SET_FIELDS` as ``<reading>_<field>``.
 
-Overview
---------
+What it computes:
+
 * :func:`contact_kind` -- the kind of first contact of each grasp, a stuck and a sliding tip
   told apart (the grouping of every table);
 * :func:`agreement`, :func:`success_agreement`, :func:`outcome_pairs` -- outcome and

@@ -4,8 +4,8 @@ Draws what :mod:`grasplib.second_opinion` and :mod:`grasplib.engines` computed, 
 :mod:`grasplib.plots` (its colours, 100 dpi, fonts of at least 9 pt at a width of at most
 7.5 in). The readings keep one colour each in every figure (:data:`READING_STYLE`).
 
-Contents
---------
+What it draws:
+
 * :func:`plot_trace_pair` -- deflections and contact forces of one grasp against the travel,
   grasplib and each engine overlaid;
 * :func:`plot_example_traces` -- one row of :func:`plot_trace_pair` per example;
