@@ -139,11 +139,18 @@ def test_no_contact_shows_the_object_alone():
                                          *traces.legends))
 
 
+def _count_figures() -> int:
+    """Figures alive in this process. By the object's type, not ``isinstance``: the garbage
+    collector's list can hold a weak proxy whose referent is gone, and ``isinstance`` on it
+    raises ``ReferenceError``."""
+    return sum(issubclass(type(o), Figure) for o in gc.get_objects())
+
+
 def test_moves_do_not_add_figures_or_artists(explorer):
     e = explorer
     _travel(e, 0.3)  # every kind of artist has been shown once
     gc.collect()
-    n_figures = sum(isinstance(o, Figure) for o in gc.get_objects())
+    n_figures = _count_figures()
     figures = (e.figure, e.trace_figure)
     counts = _children(e)
     n_arrows = len(e._scene.arrows)
@@ -156,7 +163,7 @@ def test_moves_do_not_add_figures_or_artists(explorer):
     assert (e.figure, e.trace_figure) == figures
     assert _children(e) == counts and len(e._scene.arrows) == n_arrows
     gc.collect()
-    assert sum(isinstance(o, Figure) for o in gc.get_objects()) == n_figures
+    assert _count_figures() == n_figures
 
 
 STATES = [  # (controls, travel fraction) visited in order by one explorer
