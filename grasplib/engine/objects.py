@@ -223,24 +223,8 @@ def second_derivs(sh, t):
     and ``g'' = (n + 1) g w^2 / P^2 - g w' / P`` (every term bounded for ``n >= 2``). The
     circle and the ellipse: the derivatives of ``(a sin t, -b cos t)``.
     """
-    kind = sh[0]
-    a, b = sh[1], sh[2]
-    if kind != SUPERELLIPSE:
-        s, c = np.sin(t), np.cos(t)
-        return a * s, -b * c, a * c, b * s, -a * s, b * c
-    n = sh[3]
-    s, c = np.sin(t), np.cos(t)
-    ps, pc = np.abs(s) ** (n - 2.0), np.abs(c) ** (n - 2.0)
-    ss, cc = s * s, c * c
-    total = ps * ss + pc * cc
-    g = total ** (-1.0 / n)
-    w = s * c * (ps - pc)
-    dw = (cc - ss) * (ps - pc) + (n - 2.0) * (ps * cc + pc * ss)
-    r = w / total
-    dg = -g * r
-    d2g = g * ((n + 1.0) * r * r - dw / total)
-    return (a * g * s, -b * g * c, a * (dg * s + g * c), b * (g * s - dg * c),
-            a * (d2g * s + 2.0 * dg * c - g * s), b * (2.0 * dg * s + g * c - d2g * c))
+    x, y, dx, dy, ddx, ddy, _, _ = frame(sh, t)
+    return x, y, dx, dy, ddx, ddy
 
 
 @jit
