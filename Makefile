@@ -17,8 +17,10 @@ LAB_ARGS ?= $(if $(filter 0,$(shell id -u)),--allow-root)
 # book/ stays output-free.
 NBMAKE := $(BIN)/python -m pytest --nbmake --overwrite -n $(JOBS) --dist worksteal --nbmake-timeout=1200 \
 	-p no:cacheprovider -o addopts= -q
-# numba compiles the engine once, before the workers start (they then load it from the cache)
-WARM := $(BIN)/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(25, 45), 0.5)"
+# numba compiles the engine once, before the workers start (they then load it from the cache):
+# a range (a batch: the parallel stepping loop) and one grasp (the serial one)
+WARM := $(BIN)/python -c "import grasplib as g; g.grasp_range(g.Finger(25, 45), 0.5); \
+	g.simulate(g.Finger(25, 45), 0.5, 0.5)"
 
 .PHONY: book test test-package test-package-setup print-package-tests lab lint bench clean
 
@@ -76,7 +78,8 @@ test-package-setup:
 	$(PKG_VENV)/bin/python -m pip install --quiet --upgrade pip
 	$(PKG_VENV)/bin/python -m pip install --quiet -e . "pytest>=8,<10" pytest-xdist \
 		"setuptools>=77"
-	$(PKG_VENV)/bin/python -c "import grasplib; grasplib.grasp_range(grasplib.Finger(25, 45), 0.5)"
+	$(PKG_VENV)/bin/python -c "import grasplib as g; g.grasp_range(g.Finger(25, 45), 0.5); \
+		g.simulate(g.Finger(25, 45), 0.5, 0.5)"
 
 lab: $(STAMP)
 	$(BIN)/jupyter lab --ServerApp.root_dir=book $(LAB_ARGS)

@@ -16,9 +16,10 @@ so that later processes load it instead of compiling again. Unlike ``cache=True`
 
 The first compile on a machine takes about a minute (65 s of CPU for the whole engine,
 measured on a 2-core x86-64 machine with numba 0.68); a later process loads the cached code
-in a second or two. The first function
-compiled in a process says so on stderr, once, so that a chapter or a widget that waits for
-it tells the reader why.
+in a second or two. The first compile of the engine's stepping loop in a process (the entry
+points in :data:`ANNOUNCED`, which embed the whole engine) says so on stderr, once, so that a
+chapter or a widget that waits for it tells the reader why; the small array helpers compile
+in a second or two, silently.
 
 * a cached function is keyed by the source of *every* grasplib module with compiled functions
   (:func:`sources_digest`), not only by its own file: its machine code embeds the functions
@@ -46,6 +47,8 @@ __all__ = ["JIT_OPTIONS", "CacheWarning", "borrow", "jit", "jit_parallel", "sour
 
 #: compile options of every grasplib function (see the module docstring)
 JIT_OPTIONS = {"error_model": "numpy", "nogil": True}
+#: the compiled functions whose first compile is the minute-long one, announced on stderr
+ANNOUNCED = ("run_serial", "run_parallel")
 
 _warned: set[str] = set()
 
@@ -95,7 +98,7 @@ class _SafeCache(FunctionCache):
         except Exception as exc:  # noqa: BLE001 - any unreadable file is a cache miss
             self._discard("load", exc)
             loaded = None
-        if loaded is None:
+        if loaded is None and self._py_func.__name__ in ANNOUNCED:
             _note_compile()
         return loaded
 
