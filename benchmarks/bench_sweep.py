@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
 import time
 
@@ -112,15 +113,19 @@ def warm_up() -> float:
     return time.perf_counter() - t0
 
 
-def _engine_cpu(fingers, radii):
+def _engine_cpu(fingers, radii, repeats: int = 5):
     """CPU seconds and results of :func:`batch_ranges` (the engine on one thread, as the
-    reference runs)."""
+    reference runs): the median of ``repeats`` runs, as one run of the issue set takes about
+    20 ms, whose single samples vary by 10 % (the reference's 5 s vary by a few)."""
     before = engine.threads()
     engine.threads(1)
     try:
-        c0 = time.process_time()
-        out = batch_ranges(fingers, radii)
-        return time.process_time() - c0, out
+        samples = []
+        for _ in range(repeats):
+            c0 = time.process_time()
+            out = batch_ranges(fingers, radii)
+            samples.append(time.process_time() - c0)
+        return statistics.median(samples), out
     finally:
         engine.threads(before)
 

@@ -57,7 +57,6 @@ from .objects import (
     param_of_normal,
     point,
     ring_angle,
-    second_derivs,
     tangent_from,
 )
 
@@ -178,7 +177,13 @@ def _eval_tip_stick(p, y, u, sigma, psx, psy, ys, alpha_s, cfg):
 def _tip_slide_parts(p, y, z, sigma, derived):
     """Residuals of the sliding tip in ``z = (theta1, theta2, alpha, f_N)``: the tip on the
     object at parameter ``alpha`` (two, in ``l``) and the two torque balances (in ``k2``);
-    then the trigonometry the Jacobian shares with them (:func:`_tip_slide_jac`)."""
+    then the trigonometry the Jacobian shares with them (:func:`_tip_slide_jac`).
+
+    The angles ``q2 + nu`` (``q2 - nu`` if ``derived``) and ``psi - nu`` (``psi`` the
+    direction of the tip from the base) enter through their cosines and sines, formed from
+    those of ``q2``, of ``nu`` (:func:`~grasplib.engine.objects.frame`) and the tip's
+    coordinates: four sines and cosines of the joint angles and the shape's own, no
+    arctangent."""
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(p)
     sh = shape_of(p)
     th1, th2, al, fn = z[0], z[1], z[2], z[3]
@@ -188,23 +193,16 @@ def _tip_slide_parts(p, y, z, sigma, derived):
     cq1, sq1, cq2, sq2 = np.cos(q1), np.sin(q1), np.cos(q2), np.sin(q2)
     tx = l * (cq1 + cq2)
     ty = l * (sq1 + sq2)
-    psi = np.arctan2(ty, tx)
-    rho = np.hypot(tx, ty)
-    nu = normal_of(sh, al)
-    b2 = -nu if derived else nu
-    c2, s2 = np.cos(q2 + b2), np.sin(q2 + b2)
-    c1, s1 = np.cos(psi - nu), np.sin(psi - nu)
+    rho = np.sqrt(tx * tx + ty * ty)
+    bx, by, dpx, dpy, ddx, ddy, cn, sn = frame(sh, al)
+    sb = -sn if derived else sn  # sin(+-nu)
+    c2, s2 = cq2 * cn - sq2 * sb, sq2 * cn + cq2 * sb
+    c1, s1 = (tx * cn + ty * sn) / rho, (ty * cn - tx * sn) / rho
     a2 = c2 - sigma * mu * s2
     a1 = c1 - sigma * mu * s1
-    if sh[0] == CIRCLE:
-        sal, cal = np.sin(al), np.cos(al)
-        ex, ey = tx - xc - r * sal, ty - cy + r * cal
-    else:
-        sal, cal = 0.0, 0.0
-        bx, by = point(sh, al, xc, cy)
-        ex, ey = tx - bx, ty - by
+    ex, ey = tx - xc - bx, ty - cy - by
     f = (ex / l, ey / l, (k2 * th2 + l * fn * a2) / k2, (k1 * th1 + rho * fn * a1) / k2)
-    return f, (sq2, cq2, tx, ty, psi, nu, c2, s2, c1, s1, sal, cal)
+    return f, (sq2, cq2, tx, ty, rho, c2, s2, c1, s1, dpx, dpy, ddx, ddy)
 
 
 @jit
@@ -220,23 +218,18 @@ def _tip_slide_residual(p, y, z, sigma, derived):
 def _tip_slide_jac(p, z, sigma, derived, parts):
     """Jacobian of the sliding-tip residuals (rows: residuals; columns: theta1, theta2,
     alpha, f_N), from the trigonometry ``parts`` of :func:`_tip_slide_parts` at ``z``."""
-    _, _, k1, k2, mu, r, _, l, _, _ = _params(p)
+    _, _, k1, k2, mu, _, _, l, _, _ = _params(p)
     sh = shape_of(p)
-    al, fn = z[2], z[3]
-    sq2, cq2, tx, ty, psi, _, c2, s2, c1, s1, sal, cal = parts
+    fn = z[3]
+    sq2, cq2, tx, ty, rho, c2, s2, c1, s1, dpx, dpy, ddx, ddy = parts
     rho2 = tx * tx + ty * ty
-    rho = np.sqrt(rho2)
     # the tip moves by (-ty, tx) per theta1 and by l (-sin q2, cos q2) per theta2
     dtx2, dty2 = -l * sq2, l * cq2
     dpsi2 = (tx * dty2 - ty * dtx2) / rho2
     drho2 = (tx * dtx2 + ty * dty2) / rho
     sb = -1.0 if derived else 1.0
-    if sh[0] == CIRCLE:
-        dnu = 1.0
-        dpx, dpy = r * cal, r * sal
-    else:  # the normal turns with the tangent: d nu / dt = (X' Y'' - Y' X'') / |P'|^2
-        _, _, dpx, dpy, ddx, ddy = second_derivs(sh, al)
-        dnu = (dpx * ddy - dpy * ddx) / (dpx * dpx + dpy * dpy)
+    # the normal turns with the tangent: d nu / dt = (X' Y'' - Y' X'') / |P'|^2 (1 on a circle)
+    dnu = 1.0 if sh[0] == CIRCLE else (dpx * ddy - dpy * ddx) / (dpx * dpx + dpy * dpy)
     a2 = c2 - sigma * mu * s2
     da2 = -s2 - sigma * mu * c2
     a1 = c1 - sigma * mu * s1
