@@ -13,9 +13,9 @@ parameter). Wherever an object is passed as ``r`` either is accepted; sizes are 
 
 Two kinds of output work in a static HTML page (no kernel, no network):
 
-* :func:`animation_html` -- a grasp as a ``FuncAnimation(...).to_jshtml()`` frame slider, with
-  the remote FontAwesome stylesheet that matplotlib adds removed (the book theme already ships
-  the icons);
+* :func:`animation_html` -- a grasp as matplotlib's ``to_jshtml`` frame slider (each frame
+  redraws only the panel that changes, over the rest drawn once), with the remote FontAwesome
+  stylesheet that matplotlib adds removed (the book theme already ships the icons);
 * :func:`explorer_html` -- a precomputed grid of pictures over ``(phi1, phi2)`` with two range
   inputs, e.g. :func:`grasp_explorer_html`.
 """
@@ -29,12 +29,15 @@ import itertools
 import json
 import math
 import re
+import tempfile
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation
+from matplotlib.animation import FuncAnimation, HTMLWriter
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -74,6 +77,7 @@ __all__ = [
     "book_style",
     "BOOK_DPI",
     "grasp_frames",
+    "GraspAnimation",
     "animate_grasp",
     "animation_html",
     "strip_remote_links",
@@ -161,11 +165,9 @@ BOOK_DPI = 100
 def book_style() -> None:
     """Figure defaults for the book's pages: 100 dpi, fonts of at least 9 pt.
 
-    Also silences the floating-point warnings of the vectorised solver, which evaluates
-    candidate branches where they are undefined and then discards them.
+    Also silences numpy's floating-point warnings raised inside grasplib, whose array code
+    may evaluate a candidate branch where it is undefined and then discard it.
     """
-    import warnings
-
     warnings.filterwarnings("ignore", category=RuntimeWarning, module="grasplib")
     plt.rcParams.update({
         "figure.dpi": BOOK_DPI, "savefig.dpi": BOOK_DPI, "font.size": 10,
@@ -774,8 +776,9 @@ def grasp_frames(
 
 
 def animate_grasp(grasp: Grasp, n_frames: int = 24, *, dpi: int = BOOK_DPI, interval: int = 250,
-                  traces: bool = True, figsize: tuple[float, float] | None = None) -> FuncAnimation:
-    """A :class:`~matplotlib.animation.FuncAnimation` of one grasp (scene, and traces).
+                  traces: bool = True,
+                  figsize: tuple[float, float] | None = None) -> GraspAnimation:
+    """A :class:`GraspAnimation` of one grasp (scene, and traces).
 
     The left panel shows the finger, the object and the contact forces at each frame; the right
     panels (``traces=True``) show deflections and forces against travel with the current travel
@@ -811,7 +814,7 @@ def animate_grasp(grasp: Grasp, n_frames: int = 24, *, dpi: int = BOOK_DPI, inte
 
     def update(k: int):
         i, q2 = frames[k]
-        ax_scene.clear()
+        _remove_artists(ax_scene)
         draw_state(ax_scene, grasp, i, force_scale=scale, limits=limits, q2=q2,
                    enclosure=(k == len(frames) - 1
                               and grasp.outcome in ("enveloping", "not_enveloping")))
@@ -821,10 +824,102 @@ def animate_grasp(grasp: Grasp, n_frames: int = 24, *, dpi: int = BOOK_DPI, inte
             m.set_xdata([float(h.y[i])] * 2)
         return []
 
-    anim = FuncAnimation(fig, update, frames=len(frames), interval=interval, blit=False)
+    # what changes from frame to frame, in drawing order: the scene, then each trace panel's
+    # travel marker under its legend (the legend is drawn over the lines, as in a full draw)
+    dynamic = [ax_scene, *markers, *(ax.get_legend() for ax in ax_t if ax.get_legend())]
+    anim = GraspAnimation(fig, update, dynamic, frames=len(frames), interval=interval)
     plt.close(fig)
     _FrameCanvas(fig)
     return anim
+
+
+def _remove_artists(ax: Axes) -> None:
+    """Remove what was drawn into ``ax`` and keep its axes set up (``Axes.clear`` rebuilds the
+    ticks, about half the time of an animation frame)."""
+    for a in [*ax.lines, *ax.patches, *ax.texts, *ax.collections, *ax.images, *ax.artists]:
+        a.remove()
+    if ax.get_legend() is not None:
+        ax.get_legend().remove()
+
+
+class GraspAnimation(FuncAnimation):
+    """A :class:`~matplotlib.animation.FuncAnimation` that knows which of its artists change.
+
+    ``dynamic`` lists them in drawing order. :func:`animation_html` then draws the rest of the
+    figure once and, for each frame, only these over a copy of it (the animation of a grasp
+    redraws one panel of three); saving it in any other way draws every frame in full.
+    """
+
+    def __init__(self, fig: Figure, func: Callable, dynamic: Sequence, *, interval: int = 200,
+                 **kwargs) -> None:
+        super().__init__(fig, func, interval=interval, blit=False, **kwargs)
+        #: the artists that change, in drawing order
+        self.dynamic = list(dynamic)
+        #: frames per second of the HTML player
+        self.fps = 1000.0 / interval
+
+
+class _BlitHTMLWriter(HTMLWriter):
+    """:class:`~matplotlib.animation.HTMLWriter` (frames embedded) whose frames are the figure
+    drawn once without ``dynamic`` and, per frame, that background restored and only
+    ``dynamic`` drawn over it, encoded straight from the canvas (with a ``colors`` palette
+    unless ``None``)."""
+
+    def __init__(self, dynamic: Sequence, colors: int | None, **kwargs) -> None:
+        super().__init__(embed_frames=True, **kwargs)
+        self._dynamic, self._colors, self._background = list(dynamic), colors, None
+        self._figure_dpi = None
+
+    def grab_frame(self, **savefig_kwargs) -> None:
+        if self._hit_limit:
+            return
+        canvas = self.fig.canvas
+        if self._background is None:
+            self._figure_dpi = self.fig.dpi
+            self.fig.set_dpi(self.dpi)  # what savefig would draw at (restored by finish)
+            for a in self._dynamic:
+                a.set_visible(False)
+            canvas.draw()
+            self._background = canvas.copy_from_bbox(self.fig.bbox)
+            for a in self._dynamic:
+                a.set_visible(True)
+        else:
+            canvas.restore_region(self._background)
+        renderer = canvas.get_renderer()
+        for a in self._dynamic:
+            a.draw(renderer)
+        data = base64.b64encode(_canvas_png(canvas, self._colors)).decode("ascii")
+        self._total_bytes += len(data)
+        if self._total_bytes >= self._bytes_limit:  # as HTMLWriter: stop at its size limit
+            warnings.warn("animation size has reached the limit of "
+                          f"{self._bytes_limit} bytes; later frames are dropped", stacklevel=2)
+            self._hit_limit = True
+        else:
+            self._saved_frames.append(data)
+
+    def finish(self) -> None:
+        super().finish()
+        if self._figure_dpi is not None:
+            self.fig.set_dpi(self._figure_dpi)
+
+
+def _canvas_png(canvas: FigureCanvasAgg, colors: int | None) -> bytes:
+    """PNG bytes of what an Agg canvas holds now (``colors``-colour palette unless ``None``)."""
+    from PIL import Image
+
+    im = Image.fromarray(np.asarray(canvas.buffer_rgba()))
+    return _png_bytes(im, colors)
+
+
+def _png_bytes(im, colors: int | None) -> bytes:
+    """PNG bytes of a PIL image, with an octree palette of ``colors`` colours unless ``None``."""
+    from PIL import Image
+
+    out = io.BytesIO()
+    if colors:
+        im = im.convert("RGB").quantize(colors=colors, method=Image.Quantize.FASTOCTREE)
+    im.save(out, format="PNG")
+    return out.getvalue()
 
 
 class _FrameCanvas(FigureCanvasAgg):
@@ -864,10 +959,7 @@ def quantize_png(png: bytes, colors: int = 64) -> bytes:
     of an animation: 0.84 -> 0.18 s)."""
     from PIL import Image
 
-    im = Image.open(io.BytesIO(png)).convert("RGB")
-    out = io.BytesIO()
-    im.quantize(colors=colors, method=Image.Quantize.FASTOCTREE).save(out, format="PNG")
-    return out.getvalue()
+    return _png_bytes(Image.open(io.BytesIO(png)), colors)
 
 
 _PNG_FRAME = re.compile(r"data:image/png;base64,([A-Za-z0-9+/=\\\n]+)")
@@ -901,8 +993,14 @@ def animation_html(anim_or_grasp, n_frames: int = 24, *, colors: int | None = 64
     anim = anim_or_grasp
     if isinstance(anim_or_grasp, Grasp):
         anim = animate_grasp(anim_or_grasp, n_frames, **kwargs)
-    html = strip_remote_links(anim.to_jshtml(default_mode="once"))
-    return _shrink_frames(html, colors) if colors else html
+    if not isinstance(anim, GraspAnimation):
+        html = strip_remote_links(anim.to_jshtml(default_mode="once"))
+        return _shrink_frames(html, colors) if colors else html
+    writer = _BlitHTMLWriter(anim.dynamic, colors, fps=anim.fps, default_mode="once")
+    with tempfile.TemporaryDirectory() as tmp:  # HTMLWriter writes a file
+        path = Path(tmp, "frames.html")
+        anim.save(str(path), writer=writer)
+        return strip_remote_links(path.read_text())
 
 
 # --------------------------------------------------------------------------- explorers

@@ -17,6 +17,7 @@ import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from matplotlib.animation import FuncAnimation
 
 from grasplib import Finger, grasp_range, plots, simulate, studies
 from grasplib import contact as C
@@ -146,6 +147,33 @@ def test_animation_html_is_offline_and_has_frames(grasps):
     # frames are palette PNGs that decode
     data = re.search(r"data:image/png;base64,([A-Za-z0-9+/=]+)", html).group(1)
     assert base64.b64decode(data)[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _frame_pixels(html: str) -> list[np.ndarray]:
+    from PIL import Image
+
+    found = re.findall(r"data:image/png;base64,([A-Za-z0-9+/=\\\n]+)", html)
+    return [np.asarray(Image.open(io.BytesIO(base64.b64decode(f.replace("\\\n", "")
+                                                             .replace("\n", ""))))
+                       .convert("RGB")).astype(int) for f in found]
+
+
+@pytest.mark.parametrize("name", ["tip_then_link2", "link1"])
+def test_animation_frames_equal_a_full_redraw(grasps, name):
+    """animation_html draws the unchanging panels once and only the scene and the travel
+    markers per frame; the frames must be those of drawing every frame in full (matplotlib's
+    own to_jshtml of the same animation). Only the order of the marker and the trace panels'
+    ticks, drawn just after it in a full draw, may move a few antialiased edge pixels: measured
+    16 of 6.8 million pixels by one level of 255."""
+    g = grasps[name]
+    anim = plots.animate_grasp(g, 6, dpi=40)
+    fast = _frame_pixels(plots.animation_html(anim, colors=None))
+    full = _frame_pixels(FuncAnimation.to_jshtml(anim, default_mode="once"))
+    assert len(fast) == len(full) == len(plots.grasp_frames(g, 6))
+    for a, b in zip(fast, full, strict=True):
+        assert a.shape == b.shape
+        diff = np.abs(a - b).max(axis=-1)
+        assert np.count_nonzero(diff) <= 1e-3 * diff.size and diff.max() <= 32
 
 
 def test_animation_of_single_state_grasp_steps(grasps):
