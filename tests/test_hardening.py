@@ -543,8 +543,11 @@ def test_installed_wheel_finds_the_caches_and_never_writes_into_site_packages(tm
     (home / ".cache").write_text("not a folder")  # nor ~/.cache/numba
     before = sorted(p.relative_to(site) for p in site.rglob("*"))
     env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_")}
+    # NUMBA_OPT=0: the in-memory compile of the whole engine without LLVM's optimisation
+    # passes (the same code and results, compiled in a fraction of the time; it runs slower,
+    # which this check's two small computations do not notice)
     env.update(PYTHONPATH=str(site), XDG_CACHE_HOME=str(xdg), HOME=str(home),
-               PYTHONDONTWRITEBYTECODE="1")
+               PYTHONDONTWRITEBYTECODE="1", NUMBA_OPT="0")
     proc = subprocess.run([sys.executable, "-c", INSTALLED_CHECK, str(site)], cwd=elsewhere,
                           env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
