@@ -152,7 +152,7 @@ def test_animation_html_is_offline_and_has_frames(grasps):
 def _frame_pixels(html: str) -> list[np.ndarray]:
     from PIL import Image
 
-    found = re.findall(r"data:image/png;base64,([A-Za-z0-9+/=\\\n]+)", html)
+    found = plots._PNG_FRAME.findall(html)  # the pattern animation_html's palette step reads
     return [np.asarray(Image.open(io.BytesIO(base64.b64decode(f.replace("\\\n", "")
                                                              .replace("\n", ""))))
                        .convert("RGB")).astype(int) for f in found]
