@@ -16,6 +16,7 @@ import re
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from urllib.parse import urljoin, urlsplit
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = [
@@ -35,8 +36,8 @@ MATHJAX_TIMEOUT_MS = 15_000
 # The one failure a file:// page cannot avoid: Chromium gives file:// pages the origin 'null'
 # and refuses them the theme's Font Awesome web fonts (fonts are always fetched with CORS);
 # the icons are still drawn, as SVG, by the theme's fontawesome script. Ignored for file://
-# pages only, matched on the font's URL; served_page_report() checks pages over http, where
-# nothing may fail.
+# pages only, matched on the font's URL; inspect_page() with a URL checks pages over http,
+# where nothing may fail.
 _FILE_FONT = re.compile(r"file://\S*/_static/vendor/fontawesome/\S*\.(?:woff2?|ttf)")
 
 # Text nodes outside code and MathJax output, joined; raw TeX delimiters there mean that
@@ -176,8 +177,9 @@ def _guard_network(context, report: PageReport) -> None:
     context.route("**/*", handle)
 
 
-def _meta_refresh_target(path: Path) -> str | None:
-    """Absolute file:// URL a ``<meta http-equiv="refresh">`` page redirects to, if any."""
+def _meta_refresh_target(path: Path, url: str | None = None) -> str | None:
+    """Absolute URL a ``<meta http-equiv="refresh">`` page redirects to, if any: a file://
+    URL, or relative to ``url`` where the page was loaded from there."""
     match = re.search(
         r'<meta[^>]+http-equiv="refresh"[^>]+content="[^"]*url=([^"]+)"',
         path.read_text(encoding="utf-8", errors="replace"),
@@ -185,6 +187,8 @@ def _meta_refresh_target(path: Path) -> str | None:
     )
     if not match:
         return None
+    if url is not None:
+        return urljoin(url, match.group(1).strip())
     return (path.resolve().parent / match.group(1).strip()).resolve().as_uri()
 
 
@@ -225,7 +229,7 @@ def _record_errors(page, report: PageReport, ignore: re.Pattern | None = None) -
 
 # The targets of the page's icon links. With one, Chromium fetches it (a request the page
 # sees); without, it asks the server for /favicon.ico on its own (not a page request: only the
-# console error of a 404 shows it, which served_page_report does not ignore).
+# console error of a 404 shows it, which inspect_page over http does not ignore).
 _ICON_LINKS_JS = """() => Array.from(document.querySelectorAll('link[rel~="icon"]'))
   .map(l => l.href)"""
 
@@ -249,33 +253,50 @@ def _wait_for_mathjax(page, report: PageReport) -> None:
     report.mjx_containers = page.locator("mjx-container").count()
 
 
-def inspect_page(browser, path: Path) -> PageReport:
-    """Load ``path`` (an HTML file) at desktop width, wait for MathJax, click animations,
-    measure overflowing outputs, and report."""
-    url = path.resolve().as_uri()
+def inspect_page(browser, path: Path, url: str | None = None) -> PageReport:
+    """Load the page ``path`` (an HTML file of the build) at desktop width, wait for MathJax,
+    measure overflowing outputs, click every animation's 'Next frame', and report.
+
+    Without ``url`` the file itself is opened (file://; the Font Awesome fonts' CORS failure,
+    which no file:// page can avoid, is ignored). With ``url``, the page's address on a
+    loopback server of the build, it is loaded from there: nothing is ignored (a missing icon
+    is a 404 there), requests to other origins are recorded, and the report waits until the
+    network is idle, so that the icon's request and late errors are in it. (Served pages are
+    not routed through Playwright: with a route, Chromium never asks for ``/favicon.ico``, the
+    request that shows a page without an icon link; file:// pages are, and other requests are
+    aborted there.)
+    """
+    served = url is not None
+    url = url if served else path.resolve().as_uri()
     report = PageReport(url=url)
+    local = LOCAL_SCHEMES
+    if served:
+        parts = urlsplit(url)
+        local = (*LOCAL_SCHEMES, f"{parts.scheme}://{parts.netloc}/")
     context = browser.new_context(viewport=DESKTOP)
     try:
-        _guard_network(context, report)
+        if not served:
+            _guard_network(context, report)
         page = context.new_page()
+
         def record_request(request) -> None:
-            url = request.url
-            if not url.startswith(LOCAL_SCHEMES) and url not in report.external_requests:
-                report.external_requests.append(url)
+            if not request.url.startswith(local) and request.url not in report.external_requests:
+                report.external_requests.append(request.url)
 
         page.on("request", record_request)
         page.on("websocket", lambda ws: report.external_requests.append(ws.url))
-        statuses = _record_errors(page, report, ignore=_FILE_FONT)
+        statuses = _record_errors(page, report, ignore=None if served else _FILE_FONT)
         page.goto(url, wait_until="load")
-        redirect = _meta_refresh_target(path)
+        redirect = _meta_refresh_target(path, url if served else None)
         if redirect:  # e.g. index.html -> book/intro.html; inspect where the reader lands
             page.wait_for_url(redirect, wait_until="load", timeout=10_000)
+        if served:
+            page.wait_for_load_state("networkidle", timeout=10_000)
 
         _wait_for_mathjax(page, report)
         report.visible_text = page.evaluate(_VISIBLE_TEXT_JS)
         report.images = page.evaluate(_IMAGES_JS)
         report.overflows = page.evaluate(_OVERFLOW_JS)
-        report.icons = _icons(page, statuses)
 
         for img in page.locator('img[id^="_anim_img"]').all():
             anim_id = img.get_attribute("id").removeprefix("_anim_img")
@@ -294,25 +315,8 @@ def inspect_page(browser, path: Path) -> PageReport:
             after = img.get_attribute("src") or ""
             report.animations.append((anim_id, before, after))
             report.animation_icons_drawn.append(button.locator("svg").count() > 0)
-    finally:
-        context.close()
-    return report
-
-
-def served_page_report(browser, url: str) -> PageReport:
-    """Load ``url`` (the book served over http on loopback) at desktop width, wait for
-    MathJax, and report console errors, failed loads and JavaScript errors, none ignored."""
-    report = PageReport(url=url)
-    context = browser.new_context(viewport=DESKTOP)
-    try:
-        page = context.new_page()
-        # nothing ignored: a missing icon (the page's link, or the /favicon.ico the browser
-        # asks for when a page links none) is a 404 here, and an error
-        statuses = _record_errors(page, report)
-        page.goto(url, wait_until="load")
-        page.wait_for_load_state("networkidle", timeout=10_000)
-        _wait_for_mathjax(page, report)
-        page.wait_for_timeout(200)
+        if served:
+            page.wait_for_timeout(200)  # a console message that arrives late
         report.icons = _icons(page, statuses)
     finally:
         context.close()
@@ -320,15 +324,23 @@ def served_page_report(browser, url: str) -> PageReport:
 
 
 @contextmanager
-def _phone_page(browser, path: Path):
-    """``path`` opened at 390x844 (local files only, meta refresh followed); the page."""
+def _phone_page(browser, path: Path, report: PageReport | None = None):
+    """``path`` opened at 390x844 (local files only, meta refresh followed); the page. With
+    ``report``, what :func:`inspect_page` records of a file:// page is recorded there
+    (requests elsewhere, console and JavaScript errors, failed loads)."""
     context = browser.new_context(viewport=PHONE)
     try:
-        context.route(
-            "**/*",
-            lambda r: r.continue_() if r.request.url.startswith(LOCAL_SCHEMES) else r.abort(),
-        )
+        if report is None:
+            context.route(
+                "**/*",
+                lambda r: r.continue_() if r.request.url.startswith(LOCAL_SCHEMES) else r.abort(),
+            )
+        else:
+            _guard_network(context, report)
         page = context.new_page()
+        if report is not None:
+            _record_errors(page, report, ignore=_FILE_FONT)
+            page.on("websocket", lambda ws: report.external_requests.append(ws.url))
         page.goto(path.resolve().as_uri(), wait_until="load")
         redirect = _meta_refresh_target(path)
         if redirect:
@@ -364,17 +376,20 @@ class PhoneReport:
     overflows: list[dict] = field(default_factory=list)  # as PageReport.overflows
 
 
-def phone_check(browser, path: Path) -> tuple[PhoneReport, MenuReport]:
-    """Open ``path`` at 390x844, wait for MathJax, measure what does not fit; then click the
-    menu button and count the chapters it shows (one page load for both)."""
+def phone_check(browser, path: Path) -> tuple[PhoneReport, MenuReport, PageReport]:
+    """Open the file ``path`` at 390x844, wait for MathJax, measure what does not fit; then
+    click the menu button and count the chapters it shows. One page load for both, which
+    also reports what the page did opened from disk (file://: requests elsewhere, errors,
+    MathJax), as :func:`inspect_page` does without a URL."""
     url = path.resolve().as_uri()
-    fit, menu = PhoneReport(url=url), MenuReport(url=url)
-    with _phone_page(browser, path) as page:
-        _wait_for_mathjax(page, PageReport(url=url))
+    fit, menu, offline = PhoneReport(url=url), MenuReport(url=url), PageReport(url=url)
+    with _phone_page(browser, path, offline) as page:
+        _wait_for_mathjax(page, offline)
+        offline.visible_text = page.evaluate(_VISIBLE_TEXT_JS)
         fit.document_width = page.evaluate("() => document.documentElement.scrollWidth")
         fit.overflows = page.evaluate(_OVERFLOW_JS)
         _menu(page, menu)
-    return fit, menu
+    return fit, menu, offline
 
 
 def screenshot(path: Path, out: Path, full_page: bool = False, phone: bool = False) -> None:

@@ -10,9 +10,11 @@ already set in the environment, which is passed through unchanged.
 
 The browser checks need Debian's ``/usr/bin/chromium`` (the ``browser`` fixture of
 ``conftest.py``); without it they are skipped, or fail when ``CI=true``. Every page is opened
-at 1280x900 (external requests, JavaScript and console errors, MathJax, images, animations,
-outputs wider than the column), over http (no error at all; the linked favicon loads) and at
-390x844 (the page fits without sideways scrolling, the menu opens on the chapter list).
+twice. At 1280x900 served over http on loopback, as a web site: no request elsewhere, no error
+at all (the linked favicon loads), MathJax typesets, images load, animations step, no output
+wider than the column. At 390x844 from disk (file://), as a reader offline opens it: no request
+elsewhere, no error but the file:// font one, MathJax typesets, the page fits without sideways
+scrolling, the menu opens on the chapter list.
 """
 
 from __future__ import annotations
@@ -44,6 +46,19 @@ def toc_pages(toc_file: Path = REPO / "_toc.yml") -> list[str]:
 
 
 PAGES = toc_pages() + EXTRA_PAGES
+
+
+def page_params(pages: list[str] = PAGES, xfail: set[str] = frozenset()) -> list:
+    """``pages`` as test parameters, each page's checks in one xdist group, so that one
+    worker loads the page (its reports are computed once per worker; see ``_per_page``)."""
+    params = []
+    for page in pages:
+        marks = [pytest.mark.xdist_group(f"page:{page}")]
+        if page in xfail:
+            marks.append(pytest.mark.xfail(
+                strict=False, reason="content wider than the column (see OVERFLOWING_PAGES)"))
+        params.append(pytest.param(page, marks=marks))
+    return params
 
 # Pages allowed (as xfail) to have outputs, tables or equations wider than the content column
 # at 1280 px. None: add a page here only with a reason, and remove it once it passes.
@@ -98,14 +113,20 @@ def _per_page(book_html: Path, check):
 
 
 @pytest.fixture(scope="session")
-def reports(book_html, browser):
-    """Per-page desktop reports (:func:`browser_check.inspect_page`)."""
-    return _per_page(book_html, lambda path: browser_check.inspect_page(browser, path))
+def reports(book_html, browser, served_book):
+    """Per-page desktop reports, the book served over http (:func:`browser_check.inspect_page`
+    with the page's URL)."""
+    def check(path: Path):
+        url = served_book + path.relative_to(book_html).as_posix()
+        return browser_check.inspect_page(browser, path, url)
+
+    return _per_page(book_html, check)
 
 
 @pytest.fixture(scope="session")
 def phone_reports(book_html, browser):
-    """Per-page phone reports, fit then menu, one page load each (``phone_check``)."""
+    """Per-page phone reports from disk (file://): fit, menu and what the page did, one page
+    load each (``phone_check``)."""
     return _per_page(book_html, lambda path: browser_check.phone_check(browser, path))
 
 
@@ -195,7 +216,7 @@ def test_every_built_page_is_checked(book_html):
     assert missing == [], f"pages in _toc.yml that were not built: {missing}"
 
 
-@pytest.mark.parametrize("page", PAGES)
+@pytest.mark.parametrize("page", page_params())
 def test_page_references_no_remote_resources(book_html, page):
     if page in EXTRA_PAGES and not (book_html / page).is_file():
         pytest.skip(f"this build has no {page}")
@@ -233,7 +254,7 @@ def test_favicon_is_small():
     assert FAVICON.stat().st_size < 5_000, f"{FAVICON}: {FAVICON.stat().st_size} bytes"
 
 
-@pytest.mark.parametrize("page", PAGES)
+@pytest.mark.parametrize("page", page_params())
 def test_page_links_the_favicon(book_html, page):
     """Every page links the book's icon, and the link resolves to the built copy of it."""
     path = book_html / page
@@ -264,7 +285,7 @@ def test_bibliography_is_author_year_with_dois(book_html):
     assert 'href="https://doi.org/10.1163/1568553053868161"' in html
 
 
-@pytest.mark.parametrize("page", PAGES)
+@pytest.mark.parametrize("page", page_params())
 def test_page_has_no_kernel_machinery(book_html, page):
     """No Thebe and no ipywidgets state in the static pages (tools/graspbook_static.py)."""
     if page in EXTRA_PAGES and not (book_html / page).is_file():
@@ -276,26 +297,27 @@ def test_page_has_no_kernel_machinery(book_html, page):
     )
 
 
-@pytest.mark.parametrize("page", PAGES)
-def test_page_makes_no_external_requests(reports, page):
-    r = reports(page)
-    assert r.external_requests == [], f"{page} requested: {r.external_requests}"
+@pytest.mark.parametrize("page", page_params())
+def test_page_makes_no_external_requests(reports, phone_reports, page):
+    """Neither served nor opened from disk does a page ask for anything outside the book."""
+    for how, r in (("over http", reports(page)), ("from disk", phone_reports(page)[2])):
+        assert r.external_requests == [], f"{page} {how} requested: {r.external_requests}"
+
+
+@pytest.mark.parametrize("page", page_params())
+def test_page_logs_no_console_errors(phone_reports, page):
+    """Opened from disk (file://), a page loads every file and logs no error (but the font
+    one no file:// page can avoid, see browser_check)."""
+    r = phone_reports(page)[2]
     assert r.failed_requests == [], f"{page} failed to load local files: {r.failed_requests}"
     assert r.page_errors == [], f"{page} raised JavaScript errors: {r.page_errors}"
-
-
-@pytest.mark.parametrize("page", PAGES)
-def test_page_logs_no_console_errors(reports, page):
-    r = reports(page)
     assert r.console_errors == [], f"{page} logged errors: {r.console_errors}"
 
 
-@pytest.mark.parametrize("page", PAGES)
-def test_page_is_clean_over_http(book_html, browser, served_book, page):
+@pytest.mark.parametrize("page", page_params())
+def test_page_is_clean_over_http(reports, page):
     """Served as a web site, a page logs no error at all (not even the file:// font one)."""
-    if page in EXTRA_PAGES and not (book_html / page).is_file():
-        pytest.skip(f"this build has no {page}")
-    r = browser_check.served_page_report(browser, served_book + page)
+    r = reports(page)
     problems = r.console_errors + r.failed_requests + r.page_errors
     assert problems == [], f"{page} over http: {problems}"
     # the icon the page links is what the browser fetched (so it asked for no /favicon.ico)
@@ -304,8 +326,8 @@ def test_page_is_clean_over_http(book_html, browser, served_book, page):
 
 
 def test_checker_reports_a_missing_favicon(browser, tmp_path):
-    """served_page_report flags a page whose icon link is broken, and a page without an icon
-    link, for which Chromium asks the server for /favicon.ico (a 404)."""
+    """inspect_page over http flags a page whose icon link is broken, and a page without an
+    icon link, for which Chromium asks the server for /favicon.ico (a 404)."""
     (tmp_path / "icon.png").write_bytes(FAVICON.read_bytes())
     for name, head in (("good", '<link rel="icon" href="icon.png">'),
                        ("broken", '<link rel="icon" href="missing.png">'), ("none", "")):
@@ -322,9 +344,9 @@ def test_checker_reports_a_missing_favicon(browser, tmp_path):
     threading.Thread(target=server.serve_forever, daemon=True).start()
     base = f"http://127.0.0.1:{server.server_address[1]}/"
     try:
-        good = browser_check.served_page_report(browser, base + "good.html")
-        broken = browser_check.served_page_report(browser, base + "broken.html")
-        none = browser_check.served_page_report(browser, base + "none.html")
+        good, broken, none = (
+            browser_check.inspect_page(browser, tmp_path / f"{name}.html", f"{base}{name}.html")
+            for name in ("good", "broken", "none"))
     finally:
         server.shutdown()
         server.server_close()
@@ -336,15 +358,32 @@ def test_checker_reports_a_missing_favicon(browser, tmp_path):
     assert any("favicon.ico" in e for e in none.console_errors), none.console_errors
 
 
-@pytest.mark.parametrize(
-    "page",
-    [
-        pytest.param(p, marks=pytest.mark.xfail(
-            strict=False, reason="content wider than the column (see OVERFLOWING_PAGES)"))
-        if p in OVERFLOWING_PAGES else p
-        for p in PAGES
-    ],
-)
+def test_checker_reports_requests_elsewhere(browser, tmp_path):
+    """Both loads of a page record a request outside the book, served and from disk."""
+    page = tmp_path / "remote.html"
+    page.write_text('<!doctype html><html><head><title>t</title>'
+                    '<script src="https://cdn.example.invalid/x.js"></script></head>'
+                    '<body>x</body></html>', encoding="utf-8")
+
+    class Quiet(SimpleHTTPRequestHandler):
+        def log_message(self, *args):
+            pass
+
+    server = ThreadingHTTPServer(("127.0.0.1", 0),
+                                 functools.partial(Quiet, directory=str(tmp_path)))
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        served = browser_check.inspect_page(
+            browser, page, f"http://127.0.0.1:{server.server_address[1]}/remote.html")
+    finally:
+        server.shutdown()
+        server.server_close()
+    offline = browser_check.phone_check(browser, page)[2]
+    for r in (served, offline):
+        assert r.external_requests == ["https://cdn.example.invalid/x.js"], r.external_requests
+
+
+@pytest.mark.parametrize("page", page_params(xfail=OVERFLOWING_PAGES))
 def test_page_content_fits_column(reports, page):
     """At 1280 px no output, table or displayed equation scrolls or pokes out of the column."""
     r = reports(page)
@@ -358,12 +397,12 @@ def test_page_content_fits_column(reports, page):
         lines)
 
 
-@pytest.mark.parametrize("page", PAGES)
+@pytest.mark.parametrize("page", page_params())
 def test_page_fits_a_phone(phone_reports, page):
     """At 390 px the page does not scroll sideways, and no output, table or displayed
     equation is wider than the column (long output lines wrap, equations are split into
     lines, tables shrink; see _static/graspbook.css)."""
-    r, _ = phone_reports(page)
+    r = phone_reports(page)[0]
     lines = [
         f"  {o['element']} in #{o['section']}: {o['content_width']} px of content in "
         f"{o['width']} px, {max(o['past_column'], 0)} px past the column; {o['text']!r}"
@@ -375,10 +414,10 @@ def test_page_fits_a_phone(phone_reports, page):
         lines)
 
 
-@pytest.mark.parametrize("page", PAGES)
+@pytest.mark.parametrize("page", page_params())
 def test_phone_menu_shows_chapters(phone_reports, page):
     """At 390 px the chapter list is hidden until the menu button is pressed, then shown."""
-    _, m = phone_reports(page)
+    m = phone_reports(page)[1]
     assert m.links >= len(toc_pages()) - 1, f"{page}: {m.links} chapter links in the sidebar"
     assert m.button, f"{page}: no visible menu button at 390 px"
     assert m.visible_before == 0, f"{page}: {m.visible_before} chapter links shown before"
@@ -388,26 +427,28 @@ def test_phone_menu_shows_chapters(phone_reports, page):
     )
 
 
-@pytest.mark.parametrize("page", PAGES)
-def test_page_math_is_typeset(reports, page):
-    r = reports(page)
-    assert r.mathjax_error is None, f"MathJax did not start on {page}: {r.mathjax_error}"
-    if r.math_nodes:
-        assert r.mjx_containers >= r.math_nodes, (
-            f"{page}: {r.math_nodes} math elements but {r.mjx_containers} typeset by MathJax"
-        )
-    for raw in ("\\(", "\\)", "\\[", "\\]", "$$", "\\begin{", "\\frac"):
-        assert raw not in r.visible_text, f"raw TeX {raw!r} visible on {page}"
+@pytest.mark.parametrize("page", page_params())
+def test_page_math_is_typeset(reports, phone_reports, page):
+    """MathJax typesets every formula, served and opened from disk."""
+    for how, r in (("over http", reports(page)), ("from disk", phone_reports(page)[2])):
+        assert r.mathjax_error is None, (
+            f"MathJax did not start on {page} {how}: {r.mathjax_error}")
+        if r.math_nodes:
+            assert r.mjx_containers >= r.math_nodes, (
+                f"{page} {how}: {r.math_nodes} math elements but {r.mjx_containers} typeset "
+                f"by MathJax")
+        for raw in ("\\(", "\\)", "\\[", "\\]", "$$", "\\begin{", "\\frac"):
+            assert raw not in r.visible_text, f"raw TeX {raw!r} visible on {page} {how}"
 
 
-@pytest.mark.parametrize("page", PAGES[:1])
+@pytest.mark.parametrize("page", page_params(PAGES[:1]))
 def test_intro_has_math(reports, page):
     """Guard against the math check passing vacuously (e.g. if dollarmath were switched off)."""
     r = reports(page)
     assert r.math_nodes > 0 and r.mjx_containers >= r.math_nodes
 
 
-@pytest.mark.parametrize("page", PAGES)
+@pytest.mark.parametrize("page", page_params())
 def test_page_images_load(reports, page):
     r = reports(page)
     broken = [img["src"] for img in r.images if not img["ok"]]
@@ -428,7 +469,7 @@ def _animated_pages() -> set[str]:
 ANIMATED_PAGES = _animated_pages()
 
 
-@pytest.mark.parametrize("page", PAGES)
+@pytest.mark.parametrize("page", page_params())
 def test_animations_step(reports, page):
     """Every to_jshtml animation shows a frame, and its 'Next frame' button changes it; the
     chapters known to animate a grasp have at least one (so the check is not vacuous)."""
