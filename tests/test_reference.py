@@ -136,7 +136,14 @@ def test_grasp_range_small_objects_b() -> None:
         (40, 45, 0.9, 0.45),
     ],
 )
-def test_grasp_ranges_match_modelling_notes(phi1, phi2, r, expected) -> None:
-    # MODEL.md section 10: what the default reading gave in the reference computation
+def test_grasp_ranges_match_modelling_notes_and_the_engine(phi1, phi2, r, expected) -> None:
+    """The reference's range is what MODEL.md section 10 records for the default reading, and
+    the engine (``grasplib.grasp_range``) finds the same range to one offset step (the
+    reference's fixed travel step, dy = 0.002, can move the last success). One reference
+    computation serves both checks: it is the slow part."""
+    from grasplib import Finger, grasp_range
+
     g = reference_grasp_range(phi1, phi2, K, MU, r)
     assert g["x_c_max"] == pytest.approx(expected)
+    ours = grasp_range(Finger(phi1, phi2, K, MU), r).x_c_max
+    assert abs(ours - g["x_c_max"]) <= 0.01 + 1e-9, (ours, g["x_c_max"])

@@ -256,21 +256,6 @@ def test_halving_the_tolerances_changes_nothing_material():
     assert np.allclose(a.max_force[ok], b.max_force[ok], rtol=1e-4)
 
 
-@pytest.mark.parametrize(
-    "phi, r",
-    [((25, 40), 0.1), ((25, 40), 0.5), ((25, 40), 0.9), ((25, 45), 0.1), ((25, 45), 0.5),
-     ((25, 45), 0.9), ((40, 45), 0.5)],
-)
-def test_grasp_range_matches_the_reference_implementation(phi, r):
-    """The independent fixed-step implementation (grasplib.reference, dy = 0.002) finds the
-    same grasp range, to one offset step (its coarse travel step can move the last success)."""
-    from grasplib.reference import reference_grasp_range
-
-    ours = grasp_range(Finger(*phi, 0.1, MU), r).x_c_max
-    ref = reference_grasp_range(*phi, 0.1, MU, r)["x_c_max"]
-    assert abs(ours - ref) <= 0.01 + 1e-9, (ours, ref)
-
-
 def test_grasp_range_measures():
     gr = grasp_range(Finger(25, 45, 0.1, MU), 0.5)
     assert gr.x_c[0] == 0 and np.allclose(np.diff(gr.x_c), 0.01)
