@@ -48,18 +48,6 @@ def toc_pages(toc_file: Path = REPO / "_toc.yml") -> list[str]:
 PAGES = toc_pages() + EXTRA_PAGES
 
 
-def page_params(pages: list[str] = PAGES, xfail: set[str] = frozenset()) -> list:
-    """``pages`` as test parameters, each page's checks in one xdist group, so that one
-    worker loads the page (its reports are computed once per worker; see ``_per_page``)."""
-    params = []
-    for page in pages:
-        marks = [pytest.mark.xdist_group(f"page:{page}")]
-        if page in xfail:
-            marks.append(pytest.mark.xfail(
-                strict=False, reason="content wider than the column (see OVERFLOWING_PAGES)"))
-        params.append(pytest.param(page, marks=marks))
-    return params
-
 # Pages allowed (as xfail) to have outputs, tables or equations wider than the content column
 # at 1280 px. None: add a page here only with a reason, and remove it once it passes.
 OVERFLOWING_PAGES: set[str] = set()  # every page fits at 1280 px (all passed on the merged book)
@@ -216,7 +204,7 @@ def test_every_built_page_is_checked(book_html):
     assert missing == [], f"pages in _toc.yml that were not built: {missing}"
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_page_references_no_remote_resources(book_html, page):
     if page in EXTRA_PAGES and not (book_html / page).is_file():
         pytest.skip(f"this build has no {page}")
@@ -254,7 +242,7 @@ def test_favicon_is_small():
     assert FAVICON.stat().st_size < 5_000, f"{FAVICON}: {FAVICON.stat().st_size} bytes"
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_page_links_the_favicon(book_html, page):
     """Every page links the book's icon, and the link resolves to the built copy of it."""
     path = book_html / page
@@ -285,7 +273,7 @@ def test_bibliography_is_author_year_with_dois(book_html):
     assert 'href="https://doi.org/10.1163/1568553053868161"' in html
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_page_has_no_kernel_machinery(book_html, page):
     """No Thebe and no ipywidgets state in the static pages (tools/graspbook_static.py)."""
     if page in EXTRA_PAGES and not (book_html / page).is_file():
@@ -297,14 +285,14 @@ def test_page_has_no_kernel_machinery(book_html, page):
     )
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_page_makes_no_external_requests(reports, phone_reports, page):
     """Neither served nor opened from disk does a page ask for anything outside the book."""
     for how, r in (("over http", reports(page)), ("from disk", phone_reports(page)[2])):
         assert r.external_requests == [], f"{page} {how} requested: {r.external_requests}"
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_page_logs_no_console_errors(phone_reports, page):
     """Opened from disk (file://), a page loads every file and logs no error (but the font
     one no file:// page can avoid, see browser_check)."""
@@ -314,7 +302,7 @@ def test_page_logs_no_console_errors(phone_reports, page):
     assert r.console_errors == [], f"{page} logged errors: {r.console_errors}"
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_page_is_clean_over_http(reports, page):
     """Served as a web site, a page logs no error at all (not even the file:// font one)."""
     r = reports(page)
@@ -383,7 +371,15 @@ def test_checker_reports_requests_elsewhere(browser, tmp_path):
         assert r.external_requests == ["https://cdn.example.invalid/x.js"], r.external_requests
 
 
-@pytest.mark.parametrize("page", page_params(xfail=OVERFLOWING_PAGES))
+@pytest.mark.parametrize(
+    "page",
+    [
+        pytest.param(p, marks=pytest.mark.xfail(
+            strict=False, reason="content wider than the column (see OVERFLOWING_PAGES)"))
+        if p in OVERFLOWING_PAGES else p
+        for p in PAGES
+    ],
+)
 def test_page_content_fits_column(reports, page):
     """At 1280 px no output, table or displayed equation scrolls or pokes out of the column."""
     r = reports(page)
@@ -397,7 +393,7 @@ def test_page_content_fits_column(reports, page):
         lines)
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_page_fits_a_phone(phone_reports, page):
     """At 390 px the page does not scroll sideways, and no output, table or displayed
     equation is wider than the column (long output lines wrap, equations are split into
@@ -414,7 +410,7 @@ def test_page_fits_a_phone(phone_reports, page):
         lines)
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_phone_menu_shows_chapters(phone_reports, page):
     """At 390 px the chapter list is hidden until the menu button is pressed, then shown."""
     m = phone_reports(page)[1]
@@ -427,7 +423,7 @@ def test_phone_menu_shows_chapters(phone_reports, page):
     )
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_page_math_is_typeset(reports, phone_reports, page):
     """MathJax typesets every formula, served and opened from disk."""
     for how, r in (("over http", reports(page)), ("from disk", phone_reports(page)[2])):
@@ -441,14 +437,14 @@ def test_page_math_is_typeset(reports, phone_reports, page):
             assert raw not in r.visible_text, f"raw TeX {raw!r} visible on {page} {how}"
 
 
-@pytest.mark.parametrize("page", page_params(PAGES[:1]))
+@pytest.mark.parametrize("page", PAGES[:1])
 def test_intro_has_math(reports, page):
     """Guard against the math check passing vacuously (e.g. if dollarmath were switched off)."""
     r = reports(page)
     assert r.math_nodes > 0 and r.mjx_containers >= r.math_nodes
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_page_images_load(reports, page):
     r = reports(page)
     broken = [img["src"] for img in r.images if not img["ok"]]
@@ -469,7 +465,7 @@ def _animated_pages() -> set[str]:
 ANIMATED_PAGES = _animated_pages()
 
 
-@pytest.mark.parametrize("page", page_params())
+@pytest.mark.parametrize("page", PAGES)
 def test_animations_step(reports, page):
     """Every to_jshtml animation shows a frame, and its 'Next frame' button changes it; the
     chapters known to animate a grasp have at least one (so the check is not vacuous)."""
