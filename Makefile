@@ -25,9 +25,11 @@ WARM := $(BIN)/python -c "import grasplib as g; g.grasp_range(g.Finger(25, 45), 
 .PHONY: book test test-package test-package-setup print-package-tests lab lint bench clean
 
 # uv installs the same versions as pip from the same registry, in seconds instead of 1.5-2
-# minutes (measured on this project's machines: 7 s against 103 s for everything below);
-# where uv cannot be had, pip does it.
-INSTALL = $(BIN)/uv pip install --quiet --python $(BIN)/python
+# minutes (measured on this project's machines: 23 s against 103 s for everything below);
+# where uv cannot be had, pip does it. --compile-bytecode, as pip does: where the environment
+# sets PYTHONDONTWRITEBYTECODE (these machines do), a venv without .pyc files compiles every
+# module it imports from source in every process (imports 2.0 s -> 6.5 s).
+INSTALL = $(BIN)/uv pip install --quiet --compile-bytecode --python $(BIN)/python
 PIP_INSTALL = $(BIN)/python -m pip install --quiet
 
 $(STAMP): pyproject.toml
