@@ -16,6 +16,7 @@ import re
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 from urllib.parse import urljoin, urlsplit
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -177,6 +178,18 @@ def _guard_network(context, report: PageReport) -> None:
     context.route("**/*", handle)
 
 
+def _watch_requests(page, report: PageReport, local: tuple[str, ...] = LOCAL_SCHEMES) -> None:
+    """Record in ``report`` every request and websocket of ``page`` whose URL does not start
+    with one of ``local``."""
+
+    def record(url: str) -> None:
+        if not url.startswith(local) and url not in report.external_requests:
+            report.external_requests.append(url)
+
+    page.on("request", lambda request: record(request.url))
+    page.on("websocket", lambda ws: record(ws.url))
+
+
 def _meta_refresh_target(path: Path, url: str | None = None) -> str | None:
     """Absolute URL a ``<meta http-equiv="refresh">`` page redirects to, if any: a file://
     URL, or relative to ``url`` where the page was loaded from there."""
@@ -278,13 +291,7 @@ def inspect_page(browser, path: Path, url: str | None = None) -> PageReport:
         if not served:
             _guard_network(context, report)
         page = context.new_page()
-
-        def record_request(request) -> None:
-            if not request.url.startswith(local) and request.url not in report.external_requests:
-                report.external_requests.append(request.url)
-
-        page.on("request", record_request)
-        page.on("websocket", lambda ws: report.external_requests.append(ws.url))
+        _watch_requests(page, report, local)
         statuses = _record_errors(page, report, ignore=None if served else _FILE_FONT)
         page.goto(url, wait_until="load")
         redirect = _meta_refresh_target(path, url if served else None)
@@ -324,23 +331,16 @@ def inspect_page(browser, path: Path, url: str | None = None) -> PageReport:
 
 
 @contextmanager
-def _phone_page(browser, path: Path, report: PageReport | None = None):
-    """``path`` opened at 390x844 (local files only, meta refresh followed); the page. With
-    ``report``, what :func:`inspect_page` records of a file:// page is recorded there
-    (requests elsewhere, console and JavaScript errors, failed loads)."""
+def _phone_page(browser, path: Path, report: PageReport):
+    """``path`` opened at 390x844 (local files only, meta refresh followed); the page. What
+    :func:`inspect_page` records of a file:// page is recorded in ``report`` (requests
+    elsewhere, console and JavaScript errors, failed loads)."""
     context = browser.new_context(viewport=PHONE)
     try:
-        if report is None:
-            context.route(
-                "**/*",
-                lambda r: r.continue_() if r.request.url.startswith(LOCAL_SCHEMES) else r.abort(),
-            )
-        else:
-            _guard_network(context, report)
+        _guard_network(context, report)
         page = context.new_page()
-        if report is not None:
-            _record_errors(page, report, ignore=_FILE_FONT)
-            page.on("websocket", lambda ws: report.external_requests.append(ws.url))
+        _watch_requests(page, report)
+        _record_errors(page, report, ignore=_FILE_FONT)
         page.goto(path.resolve().as_uri(), wait_until="load")
         redirect = _meta_refresh_target(path)
         if redirect:
@@ -376,7 +376,15 @@ class PhoneReport:
     overflows: list[dict] = field(default_factory=list)  # as PageReport.overflows
 
 
-def phone_check(browser, path: Path) -> tuple[PhoneReport, MenuReport, PageReport]:
+class PhoneCheck(NamedTuple):
+    """What :func:`phone_check` saw in its one page load."""
+
+    fit: PhoneReport
+    menu: MenuReport
+    offline: PageReport  # what the page did opened from disk (file://)
+
+
+def phone_check(browser, path: Path) -> PhoneCheck:
     """Open the file ``path`` at 390x844, wait for MathJax, measure what does not fit; then
     click the menu button and count the chapters it shows. One page load for both, which
     also reports what the page did opened from disk (file://: requests elsewhere, errors,
@@ -389,7 +397,7 @@ def phone_check(browser, path: Path) -> tuple[PhoneReport, MenuReport, PageRepor
         fit.document_width = page.evaluate("() => document.documentElement.scrollWidth")
         fit.overflows = page.evaluate(_OVERFLOW_JS)
         _menu(page, menu)
-    return fit, menu, offline
+    return PhoneCheck(fit, menu, offline)
 
 
 def screenshot(path: Path, out: Path, full_page: bool = False, phone: bool = False) -> None:

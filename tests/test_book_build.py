@@ -19,6 +19,7 @@ scrolling, the menu opens on the chapter list.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
@@ -46,7 +47,6 @@ def toc_pages(toc_file: Path = REPO / "_toc.yml") -> list[str]:
 
 
 PAGES = toc_pages() + EXTRA_PAGES
-
 
 # Pages allowed (as xfail) to have outputs, tables or equations wider than the content column
 # at 1280 px. None: add a page here only with a reason, and remove it once it passes.
@@ -118,24 +118,29 @@ def phone_reports(book_html, browser):
     return _per_page(book_html, lambda path: browser_check.phone_check(browser, path))
 
 
-@pytest.fixture(scope="session")
-def served_book(book_html):
-    """Base URL of the built book served over http on a free port of 127.0.0.1."""
+@contextlib.contextmanager
+def _serve(directory: Path):
+    """Base URL of ``directory`` served over http on a free port of 127.0.0.1, quietly."""
 
     class Quiet(SimpleHTTPRequestHandler):
         def log_message(self, *args):
             pass
 
-    server = ThreadingHTTPServer(
-        ("127.0.0.1", 0), functools.partial(Quiet, directory=str(book_html))
-    )
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
+    server = ThreadingHTTPServer(("127.0.0.1", 0),
+                                 functools.partial(Quiet, directory=str(directory)))
+    threading.Thread(target=server.serve_forever, daemon=True).start()
     try:
         yield f"http://127.0.0.1:{server.server_address[1]}/"
     finally:
         server.shutdown()
         server.server_close()
+
+
+@pytest.fixture(scope="session")
+def served_book(book_html):
+    """Base URL of the built book served over http on a free port of 127.0.0.1."""
+    with _serve(book_html) as url:
+        yield url
 
 
 def built_pages(html: Path) -> list[str]:
@@ -288,7 +293,7 @@ def test_page_has_no_kernel_machinery(book_html, page):
 @pytest.mark.parametrize("page", PAGES)
 def test_page_makes_no_external_requests(reports, phone_reports, page):
     """Neither served nor opened from disk does a page ask for anything outside the book."""
-    for how, r in (("over http", reports(page)), ("from disk", phone_reports(page)[2])):
+    for how, r in (("over http", reports(page)), ("from disk", phone_reports(page).offline)):
         assert r.external_requests == [], f"{page} {how} requested: {r.external_requests}"
 
 
@@ -296,7 +301,7 @@ def test_page_makes_no_external_requests(reports, phone_reports, page):
 def test_page_logs_no_console_errors(phone_reports, page):
     """Opened from disk (file://), a page loads every file and logs no error (but the font
     one no file:// page can avoid, see browser_check)."""
-    r = phone_reports(page)[2]
+    r = phone_reports(page).offline
     assert r.failed_requests == [], f"{page} failed to load local files: {r.failed_requests}"
     assert r.page_errors == [], f"{page} raised JavaScript errors: {r.page_errors}"
     assert r.console_errors == [], f"{page} logged errors: {r.console_errors}"
@@ -322,22 +327,10 @@ def test_checker_reports_a_missing_favicon(browser, tmp_path):
         (tmp_path / f"{name}.html").write_text(
             f"<!doctype html><html><head>{head}<title>t</title></head><body>x</body></html>",
             encoding="utf-8")
-
-    class Quiet(SimpleHTTPRequestHandler):
-        def log_message(self, *args):
-            pass
-
-    handler = functools.partial(Quiet, directory=str(tmp_path))
-    server = ThreadingHTTPServer(("127.0.0.1", 0), handler)
-    threading.Thread(target=server.serve_forever, daemon=True).start()
-    base = f"http://127.0.0.1:{server.server_address[1]}/"
-    try:
+    with _serve(tmp_path) as base:
         good, broken, none = (
             browser_check.inspect_page(browser, tmp_path / f"{name}.html", f"{base}{name}.html")
             for name in ("good", "broken", "none"))
-    finally:
-        server.shutdown()
-        server.server_close()
     assert good.console_errors + good.failed_requests + good.page_errors == []
     assert good.icons == [{"href": base + "icon.png", "status": 200}]
     assert broken.icons == [{"href": base + "missing.png", "status": 404}]
@@ -352,21 +345,9 @@ def test_checker_reports_requests_elsewhere(browser, tmp_path):
     page.write_text('<!doctype html><html><head><title>t</title>'
                     '<script src="https://cdn.example.invalid/x.js"></script></head>'
                     '<body>x</body></html>', encoding="utf-8")
-
-    class Quiet(SimpleHTTPRequestHandler):
-        def log_message(self, *args):
-            pass
-
-    server = ThreadingHTTPServer(("127.0.0.1", 0),
-                                 functools.partial(Quiet, directory=str(tmp_path)))
-    threading.Thread(target=server.serve_forever, daemon=True).start()
-    try:
-        served = browser_check.inspect_page(
-            browser, page, f"http://127.0.0.1:{server.server_address[1]}/remote.html")
-    finally:
-        server.shutdown()
-        server.server_close()
-    offline = browser_check.phone_check(browser, page)[2]
+    with _serve(tmp_path) as base:
+        served = browser_check.inspect_page(browser, page, base + "remote.html")
+    offline = browser_check.phone_check(browser, page).offline
     for r in (served, offline):
         assert r.external_requests == ["https://cdn.example.invalid/x.js"], r.external_requests
 
@@ -398,7 +379,7 @@ def test_page_fits_a_phone(phone_reports, page):
     """At 390 px the page does not scroll sideways, and no output, table or displayed
     equation is wider than the column (long output lines wrap, equations are split into
     lines, tables shrink; see _static/graspbook.css)."""
-    r = phone_reports(page)[0]
+    r = phone_reports(page).fit
     lines = [
         f"  {o['element']} in #{o['section']}: {o['content_width']} px of content in "
         f"{o['width']} px, {max(o['past_column'], 0)} px past the column; {o['text']!r}"
@@ -413,7 +394,7 @@ def test_page_fits_a_phone(phone_reports, page):
 @pytest.mark.parametrize("page", PAGES)
 def test_phone_menu_shows_chapters(phone_reports, page):
     """At 390 px the chapter list is hidden until the menu button is pressed, then shown."""
-    m = phone_reports(page)[1]
+    m = phone_reports(page).menu
     assert m.links >= len(toc_pages()) - 1, f"{page}: {m.links} chapter links in the sidebar"
     assert m.button, f"{page}: no visible menu button at 390 px"
     assert m.visible_before == 0, f"{page}: {m.visible_before} chapter links shown before"
@@ -426,7 +407,7 @@ def test_phone_menu_shows_chapters(phone_reports, page):
 @pytest.mark.parametrize("page", PAGES)
 def test_page_math_is_typeset(reports, phone_reports, page):
     """MathJax typesets every formula, served and opened from disk."""
-    for how, r in (("over http", reports(page)), ("from disk", phone_reports(page)[2])):
+    for how, r in (("over http", reports(page)), ("from disk", phone_reports(page).offline)):
         assert r.mathjax_error is None, (
             f"MathJax did not start on {page} {how}: {r.mathjax_error}")
         if r.math_nodes:
