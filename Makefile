@@ -53,6 +53,8 @@ book: $(STAMP)
 # The chapters in test mode (GRASPBOOK_TEST=1: smaller workloads), then the HTML built from
 # them, then tests/ on $(JOBS) workers, with the page checks on that build (GRASPBOOK_HTML).
 TEST_BOOK := _stage/test
+# (-p no:nbmake for the tests: nbmake's plugin imports jsonschema in every pytest process,
+# about 3.5 s each, and the tests do not use it)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python tools/vendor_mathjax.py
@@ -62,7 +64,7 @@ test: $(STAMP)
 	$(BIN)/jupyter-book build $(TEST_BOOK)/src --path-output $(TEST_BOOK) -W --keep-going \
 		> $(TEST_BOOK)/build.log 2>&1 || (tail -40 $(TEST_BOOK)/build.log; exit 1)
 	GRASPBOOK_TEST=1 GRASPBOOK_HTML=$(TEST_BOOK)/_build/html \
-		$(BIN)/python -m pytest tests -n $(JOBS) --dist loadgroup
+		$(BIN)/python -m pytest tests -n $(JOBS) --dist loadgroup -p no:nbmake
 
 # The package's tests alone (no book, no browser), in a venv of another Python:
 # `make test-package PY=python3.13` (.ci/run does this with the newest Python it finds).
