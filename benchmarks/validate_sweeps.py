@@ -47,18 +47,16 @@ def refined(options: Options) -> Options:
 
 
 def _cell_label(s: Sweep, cell: tuple[int, ...]) -> str:
-    grid = s.meta["inputs"]["grid"]
-    names = s.meta["dims"]["x_c_max"]
-    return ", ".join(f"{n} {grid[n if n in grid else 'aspect'][i]:g}"
-                     for n, i in zip(names, cell, strict=True))
+    return ", ".join(f"{n} {s.axes[n][i]:g}"
+                     for n, i in zip(s.meta["dims"]["x_c_max"], cell, strict=True))
 
 
 def compare(name: str, cached: Sweep, fine: Sweep) -> bool:
     """Print how ``fine`` differs from ``cached``; True when within the conditions above."""
     oc, of = np.asarray(cached["outcome"]), np.asarray(fine["outcome"])
     names = np.asarray(OUTCOMES)
-    success = np.isin(names[np.clip(oc, 0, None)], SUCCESS_OUTCOMES) & (oc >= 0)
-    success_f = np.isin(names[np.clip(of, 0, None)], SUCCESS_OUTCOMES) & (of >= 0)
+    codes = [OUTCOMES.index(o) for o in SUCCESS_OUTCOMES]  # as Sweep.measures
+    success, success_f = np.isin(oc, codes), np.isin(of, codes)
     changed = oc != of
     pairs = Counter((names[a], names[b]) for a, b in zip(oc[changed], of[changed], strict=True))
     print(f"{name}: {changed.sum():,} of {oc.size:,} outcomes change "
@@ -95,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     ok = True
     for name, func in (("length", sweep_length), ("width", sweep_width)):
         cached = read_sweep(DATA_DIR / f"sweep_{name}.npz")
-        options = Options(**{k: v for k, v in cached.meta["inputs"]["options"].items()})
+        options = Options(**cached.meta["inputs"]["options"])
         t0 = time.perf_counter()
         fine = func(options=refined(options), progress=False)
         print(f"{name} sweep, settings / {REFINE:g}: {time.perf_counter() - t0:.1f} s wall")
