@@ -43,7 +43,8 @@ from numba.core.caching import FunctionCache
 from numba.core.dispatcher import Dispatcher
 from numba.extending import intrinsic, overload
 
-__all__ = ["JIT_OPTIONS", "CacheWarning", "borrow", "jit", "jit_parallel", "sources_digest"]
+__all__ = ["JIT_OPTIONS", "CacheWarning", "borrow", "jit", "jit_inline", "jit_parallel",
+           "sources_digest"]
 
 #: compile options of every grasplib function (see the module docstring)
 JIT_OPTIONS = {"error_model": "numpy", "nogil": True}
@@ -142,6 +143,16 @@ def _compile(func: Callable, **extra) -> Callable:
 def jit(func: Callable) -> Callable:
     """Compile ``func`` with :data:`JIT_OPTIONS` and the safe on-disk cache (a decorator)."""
     return _compile(func)
+
+
+def jit_inline(func: Callable) -> Callable:
+    """:func:`jit` with numba's ``inline='always'``: the function's body is compiled into
+    each compiled caller (numba inlines in its own IR, before LLVM sees the code), so a call
+    passes no arrays. For the small helpers that the stepping loop calls on every trial with
+    the state arrays: each array is passed as seven machine words, and the calls cost about
+    14 % of the engine's time on the sweeps (measured on a 2-core AMD EPYC, one thread).
+    Called from Python, it is an ordinary compiled function."""
+    return _compile(func, inline="always")
 
 
 def jit_parallel(func: Callable) -> Callable:

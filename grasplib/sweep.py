@@ -230,16 +230,16 @@ def batch_ranges(fingers: Sequence[Finger], radii: Sequence[float], *, dx: float
                          length=flat["ln"], options=options)
     out, start = [], 0
     names, kinds = np.array(OUTCOMES, dtype=object), np.array(CONTACT_KINDS, dtype=object)
+    success = res.success  # a property: computed once, not per range
     for f, r, xn, unit in zip(fingers, radii, offsets, units, strict=True):
         sl = slice(start, start + len(xn))
         start += len(xn)
         force = res.max_force[sl] * unit / f.length
         free = res.max_force_free[sl] * unit / f.length
-        x_max, mean = range_measures(xn, res.success[sl], force, rule)
-        mean_free = range_measures(xn, res.success[sl], free, rule)[1]
+        x_max, (mean, mean_free) = range_measures(xn, success[sl], np.stack([force, free]), rule)
         out.append(GraspRange(finger=f, r=r if family else float(r), normalise=normalise,
                               x_c=xn,
-                              success=res.success[sl], max_force=force,
+                              success=success[sl], max_force=force,
                               outcome=names[res.outcome[sl]],
                               first_contact=kinds[res.first_contact[sl]],
                               x_c_max=float(x_max), mean_force=float(mean),
@@ -491,21 +491,21 @@ def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
         obj = r_abs if chunk.family is None else chunk.family.make(r_abs)
         res = simulate_batch(phi1, phi2, chunk.k_ratio, chunk.mu, obj, x_c,
                              length=length, options=chunk.options)
-        force = res.max_force * unit / length
-        free = res.max_force_free * unit / length
+        forces = np.stack([res.max_force, res.max_force_free]) * unit / length
+        success = res.success  # a property: computed once, not per cell
         start = 0
         for cell, _f, _r, _u, n in cells:
             sl = slice(start, start + n)
             start += n
-            ok = res.success[sl]
-            x_max, mean = range_measures(xn[:n], ok, force[sl])
+            ok = success[sl]
+            x_max, (mean, mean_free) = range_measures(xn[:n], ok, forces[:, sl])
             out["outcome"][(*cell, slice(0, n))] = res.outcome[sl]
             out["first_contact"][(*cell, slice(0, n))] = res.first_contact[sl]
-            out["max_force"][(*cell, slice(0, n))] = force[sl]
-            out["max_force_free"][(*cell, slice(0, n))] = free[sl]
+            out["max_force"][(*cell, slice(0, n))] = forces[0, sl]
+            out["max_force_free"][(*cell, slice(0, n))] = forces[1, sl]
             out["x_c_max"][cell] = x_max
             out["mean_force"][cell] = mean
-            out["mean_force_free"][cell] = range_measures(xn[:n], ok, free[sl])[1]
+            out["mean_force_free"][cell] = mean_free
             out["n_success"][cell] = ok.sum()
             out["n_solver_failures"][cell] = (res.outcome[sl] == O_SOLVER_FAILURE).sum()
             out["n_x"][cell] = n

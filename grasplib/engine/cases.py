@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from .._jit import jit
+from .._jit import jit, jit_inline
 from ..codes import Case, Event
 from .finger import (
     HALF_PI,
@@ -215,9 +215,10 @@ def _tip_slide_residual(p, y, z, sigma, derived):
 
 
 @jit
-def _tip_slide_jac(p, z, sigma, derived, parts):
+def _tip_slide_jac(p, z, sigma, derived, parts, jac):
     """Jacobian of the sliding-tip residuals (rows: residuals; columns: theta1, theta2,
-    alpha, f_N), from the trigonometry ``parts`` of :func:`_tip_slide_parts` at ``z``."""
+    alpha, f_N) into the (4, 4) array ``jac``, from the trigonometry ``parts`` of
+    :func:`_tip_slide_parts` at ``z`` (Newton's loop fills one array, allocating none)."""
     _, _, k1, k2, mu, _, _, l, _, _ = _params(p)
     sh = shape_of(p)
     fn = z[3]
@@ -234,7 +235,6 @@ def _tip_slide_jac(p, z, sigma, derived, parts):
     da2 = -s2 - sigma * mu * c2
     a1 = c1 - sigma * mu * s1
     da1 = -s1 - sigma * mu * c1
-    jac = np.empty((4, 4))
     jac[0, 0], jac[0, 1], jac[0, 2], jac[0, 3] = -ty / l, dtx2 / l, -dpx / l, 0.0
     jac[1, 0], jac[1, 1], jac[1, 2], jac[1, 3] = tx / l, dty2 / l, -dpy / l, 0.0
     jac[2, 0] = l * fn * da2 / k2
@@ -245,13 +245,14 @@ def _tip_slide_jac(p, z, sigma, derived, parts):
     jac[3, 1] = fn * (drho2 * a1 + rho * da1 * dpsi2) / k2
     jac[3, 2] = -rho * fn * da1 * dnu / k2
     jac[3, 3] = rho * a1 / k2
-    return jac
 
 
 @jit
 def _tip_slide_jacobian(p, z, sigma, derived):
     """Jacobian of :func:`_tip_slide_residual` with respect to ``z``."""
-    return _tip_slide_jac(p, z, sigma, derived, _tip_slide_parts(p, 0.0, z, sigma, derived)[1])
+    jac = np.empty((4, 4))
+    _tip_slide_jac(p, z, sigma, derived, _tip_slide_parts(p, 0.0, z, sigma, derived)[1], jac)
+    return jac
 
 
 @jit
@@ -300,6 +301,7 @@ def solve_tip_slide(p, y, z0, sigma, derived, maxit, tol=1e-12):
     clipped to 0.5; returns ``(z, converged)`` (validity: :func:`tip_slide_valid`)."""
     z = z0.copy()
     step = np.empty(4)
+    jac = np.empty((4, 4))
     ok = False
     best, since = np.inf, 0.0
     full = 1.0
@@ -314,7 +316,7 @@ def solve_tip_slide(p, y, z0, sigma, derived, maxit, tol=1e-12):
                   and math.isfinite(f[3]))
         if conv or not finite or stalled:
             break
-        jac = _tip_slide_jac(p, z, sigma, derived, parts)
+        _tip_slide_jac(p, z, sigma, derived, parts, jac)
         step[0], step[1], step[2], step[3] = -f[0], -f[1], -f[2], -f[3]
         det = solve_small(jac, step) if np.all(np.isfinite(jac)) else _NAN
         if not (math.isfinite(det) and abs(det) > 1e-300):
@@ -419,7 +421,7 @@ def _eval_tip_slide(p, y, u, sigma, q1_last, q2_last, fn_last, cfg):
 
 # -- link 2 -------------------------------------------------------------------------------
 
-@jit
+@jit_inline
 def link2_normal_force(p, q1, q2, s):
     """Normal force of a link-2 contact at ``s`` from joint 2, from the torque balance with
     the longer lever (``-k2 theta2 / s`` or ``-k1 theta1 / lever``; each is 0/0 where its
@@ -431,7 +433,7 @@ def link2_normal_force(p, q1, q2, s):
     return -k2 * th2 / s if abs(s) >= abs(lever) else -k1 * th1 / lever
 
 
-@jit
+@jit_inline
 def _link2_events(p, cy, q1, q2, s, fN, cfg):
     """Events of a link-2 contact (any shape): ``(event, px, py, fR, margin)``."""
     _, _, _, k2, mu, _, xc, l, _, _ = _params(p)
@@ -515,23 +517,26 @@ def _newton_s(p, y, branch, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4):
 @jit
 def _link2_residual_slope(p, y, q1):
     """The joint-1 residual of link 2 tangent to the circle at link-1 angle ``q1`` and its
-    derivative in ``q1`` (``k2`` units; NaN where joint 2 is inside the circle)."""
+    derivative in ``q1`` (``k2`` units; NaN where joint 2 is inside the circle).
+
+    Link 2's direction is the direction from joint 2 to the centre turned by the tangent's
+    angle ``beta`` (``sin beta = r / dist``, ``cos beta = s / dist``), so one arctangent
+    gives the angle between the links; Newton's inner loop calls this."""
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(p)
     cy = y0 - y
     c1, s1 = np.cos(q1), np.sin(q1)
     dx, dy = xc - l * c1, cy - l * s1
     ddx, ddy = l * s1, -l * c1
     dist2 = dx * dx + dy * dy
-    dist = np.sqrt(dist2)
-    ddist = (dx * ddx + dy * ddy) / dist
     s = np.sqrt(dist2 - r * r)
-    q2 = np.arctan2(dy, dx) - np.arcsin(r / dist)
-    dq2 = (dx * ddy - dy * ddx) / dist2 + r * ddist / (dist * s)
-    ds = dist * ddist / s
-    gamma = wrap(q2 - q1)
+    cq2, sq2 = (dx * s + dy * r) / dist2, (dy * s - dx * r) / dist2
+    cg, sg = cq2 * c1 + sq2 * s1, sq2 * c1 - cq2 * s1
+    radial = dx * ddx + dy * ddy
+    dq2 = (dx * ddy - dy * ddx) / dist2 + r * radial / (dist2 * s)
+    ds = radial / s
+    gamma = np.arctan2(sg, cg)
     dgamma = dq2 - 1.0
     th1, th2 = q1 - phi1, gamma - phi2
-    cg, sg = np.cos(gamma), np.sin(gamma)
     lever = l * cg + s + mu * l * sg
     dlever = l * (mu * cg - sg) * dgamma + ds
     fN = -k2 * th2 / s
@@ -572,7 +577,7 @@ def _newton_q(p, y, u0, tol=1e-12, maxit=25, du_max=0.25, backtracks=4):
     return u, ok
 
 
-@jit
+@jit_inline
 def link2_at_angle(p, y, q1):
     """Link 2 tangent to the object for the link-1 angle ``q1``: ``(s, q2, res)``, the
     contact's distance from joint 2 (NaN where joint 2 is inside), the link-2 angle and the
@@ -841,7 +846,7 @@ def _eval_link1(p, y, u, sigma, cfg):
     return (ok, u, q1, q2, px, py, alpha, fN, mu * fN, fR, ev, sigma, margin)
 
 
-@jit
+@jit_inline
 def evaluate(case, p, y, A, q1_last, q2_last, fn_last, cfg):
     """Solve contact case ``case`` for the grasp of column ``p`` at travel ``y``.
 

@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numba import prange
 
-from .._jit import borrow, jit, jit_parallel
+from .._jit import borrow, jit, jit_inline, jit_parallel
 from ..codes import Case, ContactKind, Event, Outcome
 from .approach import first_contact
 from .cases import (
@@ -160,7 +160,7 @@ def _log(H, N, y, case, ev, event):
     N[_N_REC] = k + 1
 
 
-@jit
+@jit_inline
 def _record_force(S, N, f):
     """Raise the peak forces to ``f`` (the one without the stuck tip only off a stuck tip)."""
     S[_FMAX] = _max(S[_FMAX], f)
@@ -168,7 +168,7 @@ def _record_force(S, N, f):
         S[_FMAX_FREE] = _max(S[_FMAX_FREE], f)
 
 
-@jit
+@jit_inline
 def _peak(S, N, W, y2, f2):
     """Peak force between accepted steps: where the force rose and fell, the vertex of the
     parabola through the last three states (third order in the step)."""
@@ -332,7 +332,7 @@ def _point_of_normal(sh, q, cx, cy):
 
 # -- the events ---------------------------------------------------------------------------
 
-@jit
+@jit_inline
 def _store(sol, y, row):
     """A case's solved state (a tuple) into the row ``row``, with its travel."""
     row[0] = 1.0 if sol[0] else 0.0
@@ -702,7 +702,7 @@ def _snap_link2(p, cfg, S, N, A, W, H, q0):
 
 # -- one trial ------------------------------------------------------------------------------
 
-@jit
+@jit_inline
 def _trial_travel(S, N, tol):
     """The next trial travel: a step, a bracket trial (regula falsi with the Illinois
     weighting, kept ``tol / 2`` inside; bisection where an end has no clearance or the last
@@ -720,7 +720,7 @@ def _trial_travel(S, N, tol):
     return yb, secant
 
 
-@jit
+@jit_inline
 def _continues(S, y, ytry, ev, stepping, max_turn):
     """Whether the solve ``ev`` continues the last equilibrium: ``(ok, turn, rate0, rate1)``,
     its largest turn (radians) and joint-angle rates."""
@@ -738,7 +738,7 @@ def _continues(S, y, ytry, ev, stepping, max_turn):
     return ok, turn, d1 / dy, d2 / dy
 
 
-@jit
+@jit_inline
 def _accept(p, cfg, S, N, A, W, H, ytry, ev):
     """Take the solve ``ev`` at travel ``ytry`` as the new equilibrium."""
     S[_Y] = ytry
@@ -755,7 +755,7 @@ def _accept(p, cfg, S, N, A, W, H, ytry, ev):
         N[_OUTCOME] = _MAX_TRAVEL
 
 
-@jit
+@jit_inline
 def _advance(p, cfg, S, N, A, W, H, mode, y, ytry, ev, good, turn, rate0, rate1, hmax):
     """Accept a good solve and adapt the step; True where the branch ends in a run of steps
     without progress (a fold approached without end)."""
@@ -771,7 +771,9 @@ def _advance(p, cfg, S, N, A, W, H, mode, y, ytry, ev, good, turn, rate0, rate1,
         _accept(p, cfg, S, N, A, W, H, ytry, ev)
         S[_RATE0], S[_RATE1] = rate0, rate1
     # longer steps only where the state and the force change little
-    calm = abs(ev[_R_FR] - f_old) <= 0.05 * _max(abs(ev[_R_FR]), f_old) + 1e-12
+    # (a stuck tip's state is closed form: no Newton iterate to carry onto another branch)
+    calm = (N[_CASE] == _TS
+            or abs(ev[_R_FR] - f_old) <= 0.05 * _max(abs(ev[_R_FR]), f_old) + 1e-12)
     if mode == _STEP and good and (turn < 0.5 * max_turn) and calm:
         S[_H] = _min(2.0 * S[_H], hmax)
     # a bracket closed on a point that is fine when reached from nearby: the long step had
@@ -782,7 +784,7 @@ def _advance(p, cfg, S, N, A, W, H, mode, y, ytry, ev, good, turn, rate0, rate1,
     return fold
 
 
-@jit
+@jit_inline
 def _narrow(S, N, mode, ytry, margin, ok, trig, good, secant, width, tol):
     """Open, narrow and close the event bracket. A step without a continuing solve is
     shortened fourfold; once it is down to ``4 tol`` its end is bracketed like an event."""
@@ -811,7 +813,7 @@ def _narrow(S, N, mode, ytry, margin, ok, trig, good, secant, width, tol):
         N[_MODE] = _FIRE
 
 
-@jit
+@jit_inline
 def _trial(p, cfg, S, N, A, W, H, tol, hmax, ev):
     """One trial: returns 1 to fire (the state at the event in ``ev``), 2 if the branch
     ends, 0 to go on."""
@@ -831,7 +833,7 @@ def _trial(p, cfg, S, N, A, W, H, tol, hmax, ev):
     return 0
 
 
-@jit
+@jit_inline
 def _watchdog(p, cfg, S, N, A):
     """Corners handed back and forth, chattering and grasps that make no progress."""
     case = N[_CASE]
