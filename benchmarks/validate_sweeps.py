@@ -1,8 +1,9 @@
 """Are the shipped sweeps converged? Both full sweeps again with every setting four times finer.
 
-Runs :func:`grasplib.sweep_length` and :func:`grasplib.sweep_width` with ``max_step``,
-``event_tol`` and ``max_turn_deg`` divided by 4 (the other options as the caches were made)
-and compares them with ``data/sweep_length.npz`` and ``data/sweep_width.npz``:
+Runs :func:`grasplib.sweep_length` and :func:`grasplib.sweep_width` with every numerical
+setting of the continuation divided by 4 (``max_step``, ``event_tol``, ``max_turn_deg``,
+``first_step`` and ``max_force_change``; the modelling choices as the caches were made) and
+compares them with ``data/sweep_length.npz`` and ``data/sweep_width.npz``:
 
 * grasp outcomes that change, counted by (cached, refined) outcome and by whether the grasp
   leaves or joins the successes;
@@ -43,7 +44,9 @@ def refined(options: Options) -> Options:
     """``options`` with every numerical setting :data:`REFINE` times finer."""
     return dataclasses.replace(options, max_step=options.max_step / REFINE,
                                event_tol=options.event_tol / REFINE,
-                               max_turn_deg=options.max_turn_deg / REFINE)
+                               max_turn_deg=options.max_turn_deg / REFINE,
+                               first_step=options.first_step / REFINE,
+                               max_force_change=options.max_force_change / REFINE)
 
 
 def _cell_label(s: Sweep, cell: tuple[int, ...]) -> str:

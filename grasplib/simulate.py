@@ -81,7 +81,7 @@ _CHOICES = {
 
 #: Upper bounds of the numerical settings of :class:`Options` (larger can only be a mistake).
 _NUMERIC_BOUNDS = {"max_travel": 100.0, "max_step": 0.5, "event_tol": 1e-4,
-                   "max_turn_deg": 180.0}
+                   "max_turn_deg": 180.0, "first_step": 0.5, "max_force_change": 1.0}
 
 
 @dataclass(frozen=True)
@@ -135,6 +135,14 @@ class Options:
         Newton iteration found another branch): the step is rejected and retried shorter. A
         change that persists down to ``event_tol`` is a genuine discontinuity (a fold) and
         becomes an event. At most 180.
+    first_step : float
+        The first continuation step when a contact begins and after every event (link
+        lengths, at most 0.5; a larger value than ``max_step`` is taken as ``max_step``).
+    max_force_change : float
+        The step doubles (up to ``max_step``) only while the contact force changes by less
+        than this fraction in one step (at most 1); small steps at a bend keep the
+        continuation on its branch. A stuck tip, whose state has a closed form, does not
+        use this rule.
 
     Raises
     ------
@@ -156,6 +164,8 @@ class Options:
     event_tol: float = 1e-8
     max_turn_deg: float = 3.0
     static_friction: float = 1.0
+    first_step: float = 1e-3
+    max_force_change: float = 0.05
 
     def __post_init__(self) -> None:
         for name, allowed in _CHOICES.items():
@@ -270,7 +280,8 @@ def _config(opts: Options) -> np.ndarray:
         "max_travel": opts.max_travel, "static_friction": opts.static_friction,
         "eq5_derived": opts.eq5 == "derived", "limit_face": opts.limit == "face",
         "max_stalls": 40, "event_tol": opts.event_tol, "max_step": opts.max_step,
-        "h0": 1e-3, "max_events": 60, "max_iter": max_iter,
+        "h0": min(opts.first_step, opts.max_step), "force_change": opts.max_force_change,
+        "max_events": 60, "max_iter": max_iter,
         **{k: _CHOICES[k].index(getattr(opts, k)) for k in _CODED},
     }
     return np.array([float(values[k]) for k in E.CFG_FIELDS])

@@ -73,14 +73,14 @@ PARAM_ROWS = ("phi1", "phi2", "k1", "k2", "mu", "r", "xc", "l", "y0", "elbow",
 #: :mod:`grasplib.simulate`).
 CFG_FIELDS = ("max_steps", "max_turn", "max_travel", "static_friction", "eq5_derived",
               "limit_face", "max_stalls", "enclosure", "link1", "breakaway", "link1_force",
-              "lock", "event_tol", "max_step", "h0", "max_events", "max_iter")
+              "lock", "event_tol", "max_step", "h0", "force_change", "max_events", "max_iter")
 #: The fields of a solved state, in the order the cases return them.
 EVAL_FIELDS = ("ok", "u", "q1", "q2", "px", "py", "alpha", "fN", "fT", "fR", "event",
                "branch", "margin")
 
 (C_MAX_STEPS, C_MAX_TURN, C_MAX_TRAVEL, C_STATIC, C_DERIVED, C_FACE, C_MAX_STALLS,
  C_ENCLOSURE, C_LINK1, C_BREAKAWAY, C_LINK1_FORCE, C_LOCK, C_EVENT_TOL, C_MAX_STEP, C_H0,
- C_MAX_EVENTS, C_MAX_ITER) = range(len(CFG_FIELDS))
+ C_FORCE_CHANGE, C_MAX_EVENTS, C_MAX_ITER) = range(len(CFG_FIELDS))
 #: Newton iterations of the sliding tip from the last state and from rest (numpy integers,
 #: as every integer constant passed to a compiled function here: numba compiles a callee once
 #: for them, not once per literal value)

@@ -49,6 +49,7 @@ from .cases import (
     C_ENCLOSURE,
     C_EVENT_TOL,
     C_FACE,
+    C_FORCE_CHANGE,
     C_H0,
     C_LINK1,
     C_LOCK,
@@ -208,7 +209,7 @@ def _restart(p, cfg, S, N, W, y):
     stretch, counted as an event."""
     S[_Y] = y
     N[_MODE] = _STEP
-    S[_H] = cfg[C_H0]
+    S[_H] = cfg[C_H0] * p[_L]
     _count_event(p, S, N)
     _new_stretch(S, W)
 
@@ -294,7 +295,7 @@ def _start_contact(p, cfg, S, N, A, W, H, kind, y_at, after_separation):
     S[_Y] = y_at
     _new_stretch(S, W)
     N[_MODE] = _STEP
-    S[_H] = cfg[C_H0]
+    S[_H] = cfg[C_H0] * p[_L]
     l = p[_L]
     if kind == _K_NONE:
         N[_OUTCOME] = _ESCAPED if after_separation else _NO_CONTACT
@@ -772,8 +773,8 @@ def _advance(p, cfg, S, N, A, W, H, mode, y, ytry, ev, good, turn, rate0, rate1,
         S[_RATE0], S[_RATE1] = rate0, rate1
     # longer steps only where the state and the force change little
     # (a stuck tip's state is closed form: no Newton iterate to carry onto another branch)
-    calm = (N[_CASE] == _TS
-            or abs(ev[_R_FR] - f_old) <= 0.05 * _max(abs(ev[_R_FR]), f_old) + 1e-12)
+    calm = (N[_CASE] == _TS or abs(ev[_R_FR] - f_old)
+            <= cfg[C_FORCE_CHANGE] * _max(abs(ev[_R_FR]), f_old) + 1e-12)
     if mode == _STEP and good and (turn < 0.5 * max_turn) and calm:
         S[_H] = _min(2.0 * S[_H], hmax)
     # a bracket closed on a point that is fine when reached from nearby: the long step had
@@ -865,7 +866,7 @@ def run_grasp(p, cfg, S, N, A, W, H):
         History buffer (:data:`HISTORY_FIELDS`); ``N[n_rec]`` rows were recorded (more than
         ``cap`` means it overflowed: run again with a larger one).
     """
-    S[_H] = cfg[C_H0]
+    S[_H] = cfg[C_H0] * p[_L]
     S[_Q1] = p[_PHI1]
     S[_Q2] = p[_PHI1] + p[_PHI2]
     S[_ALPHA] = _NAN
