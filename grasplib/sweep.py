@@ -466,10 +466,12 @@ def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
     shape = (len(chunk.r), len(chunk.phi1), len(chunk.second))
     width = 1.0 if chunk.family is None else chunk.family.width_factor  # half-width per r
     cells = []  # (cell index (i_r, i_p, i_s), finger, r_abs, unit, n)
+    fingers = [[_finger(chunk.kind, p1, s, chunk.k_ratio, chunk.mu) for s in chunk.second]
+               for p1 in chunk.phi1]  # the same designs for every radius
     for i_r, rn in enumerate(chunk.r):
-        for i_p, p1 in enumerate(chunk.phi1):
-            for i_s, s in enumerate(chunk.second):
-                f = _finger(chunk.kind, p1, s, chunk.k_ratio, chunk.mu)
+        for i_p in range(len(chunk.phi1)):
+            for i_s in range(len(chunk.second)):
+                f = fingers[i_p][i_s]
                 if f is not None:
                     unit = _unit(chunk.kind, f)
                     r_abs = rn * (1.0 if chunk.kind == "length" else f.x_box)
@@ -479,8 +481,10 @@ def _simulate_chunk(chunk: _Chunk) -> dict[str, np.ndarray]:
     n_total = sum(c[4] for c in cells)
     if cells:
         xn = offset_axis(chunk.n_x, chunk.dx)
+        counts = np.array([c[4] for c in cells])
+
         def column(values):
-            return np.concatenate([np.full(c[4], v) for c, v in zip(cells, values, strict=True)])
+            return np.repeat(np.asarray(values, dtype=float), counts)
 
         phi1 = column([c[1].phi1 for c in cells])
         phi2 = column([c[1].phi2 for c in cells])

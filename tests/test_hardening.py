@@ -188,10 +188,25 @@ def test_rule_is_checked_before_simulating(monkeypatch) -> None:
     ({"max_travel": 1e6}, "max_travel"),
     ({"static_friction": 0.5}, "static_friction"),
     ({"max_step": math.nan}, "max_step"),
+    ({"first_step": 1.0}, "first_step"),
+    ({"first_step": 0.0}, "first_step"),
+    ({"max_force_change": 1.5}, "max_force_change"),
+    ({"max_force_change": -0.05}, "max_force_change"),
 ])
 def test_tolerances_and_steps_have_upper_bounds(kwargs, name) -> None:
     with pytest.raises(ValueError, match=name):
         Options(**kwargs)
+
+
+def test_a_first_step_longer_than_max_step_is_max_step() -> None:
+    f = Finger(25, 45, 0.1)
+    runs = [simulate(f, 0.5, 0.8, options=Options(max_step=0.01, first_step=h))
+            for h in (0.01, 0.3)]
+    assert runs[0].outcome == runs[1].outcome
+    assert runs[0].max_force == runs[1].max_force
+    assert np.array_equal(runs[0].history.y, runs[1].history.y)
+    other = simulate(f, 0.5, 0.8, options=Options(max_step=0.01, first_step=0.001))
+    assert not np.array_equal(other.history.y, runs[0].history.y)  # the setting is used
 
 
 # -- from_width -----------------------------------------------------------------------------
@@ -610,7 +625,7 @@ def test_random_invalid_inputs_always_raise_the_documented_error() -> None:
         with pytest.raises(error, match=name):
             Finger(**{**good, name: value})
     opts = {"max_travel": 6.0, "max_step": 0.02, "event_tol": 1e-8, "max_turn_deg": 3.0,
-            "static_friction": 1.0}
+            "static_friction": 1.0, "first_step": 1e-3, "max_force_change": 0.05}
     for _ in range(40):
         name = str(rng.choice(list(opts)))
         value, error = BAD_VALUES[rng.integers(len(BAD_VALUES))]
