@@ -247,6 +247,22 @@ def test_default_steps_do_not_cross_folds():
     assert "friction_lock" not in set(names_a)
 
 
+def test_the_onset_decides_whether_the_tip_sticks():
+    """The stuck tip's friction ratio starts at 2.01 > mu here and is back inside the cone,
+    1.99, a first step (1e-3 l) later: the tip slips at the onset whatever the first step, and
+    the peak is that of the slipped finger (9.069; sticking to the limit gave 12.25)."""
+    f = Finger(55.04217573346393, 8.078916801506384, 10.0, MU)
+    runs = [simulate(f, 0.5, 0.7343548346349449, options=Options(first_step=h))
+            for h in (1e-3, 2.5e-4, 1e-4)]
+    for g in runs:
+        assert g.history.event[0] == "slip" and g.history.y[0] < 1e-7
+        assert g.max_force == pytest.approx(runs[-1].max_force, rel=1e-6)
+        assert g.max_force == pytest.approx(g.max_force_free)  # nothing while stuck
+    # a tip pulled off at the onset is not probed: it leaves the object as before
+    g = simulate(Finger(20.0, 76.7849955075022, 0.1, MU, length=1.2172133064636186), 0.9, 0.1)
+    assert g.outcome == "link1_wrap" and g.max_force < 1e-12
+
+
 def test_flat_finger_pushed_down_at_the_tip_is_at_the_limit():
     """phi1 = 0: link 1 starts flat, so a tip contact that turns it down (the stuck tip would
     pull, or slip) ends at the deflection limit at once, whatever the event tolerance. (Before,

@@ -312,9 +312,9 @@ def _start_contact(p, cfg, S, N, A, W, H, kind, y_at, after_separation):
         p[_ELBOW] = -1.0 if (p[_PHI2] == 0.0 and tau2 < 0.0) else 1.0
         # the force's direction at the onset decides stick or slip, not the state one first
         # step later (the friction ratio can fall back inside the cone within it): where a
-        # probe just past the onset triggers an event, the first step is that short
+        # probe just past the onset slips, the first step is that short
         probe = y_at + 4.0 * cfg[C_EVENT_TOL] * l
-        if evaluate(_TS, p, probe, A, q1, q2, 0.0, cfg)[10] != _E_NONE:
+        if evaluate(_TS, p, probe, A, q1, q2, 0.0, cfg)[10] == _E_SLIP:
             S[_H] = probe - y_at
     elif kind == _K_LINK2:
         q1, q2 = p[_PHI1], p[_PHI1] + p[_PHI2]
