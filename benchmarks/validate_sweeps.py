@@ -1,8 +1,9 @@
 """Are the shipped sweeps converged? Both full sweeps again with every setting four times finer.
 
 Runs :func:`grasplib.sweep_length` and :func:`grasplib.sweep_width` with every numerical
-setting of the continuation divided by 4 (``max_step``, ``event_tol``, ``max_turn_deg``,
-``first_step`` and ``max_force_change``; the modelling choices as the caches were made) and
+setting of the continuation divided by 4 (:meth:`grasplib.Options.refined`: ``max_step``,
+``event_tol``, ``max_turn_deg``, ``first_step`` and ``max_force_change``; the modelling
+choices as the caches were made) and
 compares them with ``data/sweep_length.npz`` and ``data/sweep_width.npz``:
 
 * grasp outcomes that change, counted by (cached, refined) outcome and by whether the grasp
@@ -25,7 +26,6 @@ Usage: ``python benchmarks/validate_sweeps.py``.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 import time
 from collections import Counter
@@ -38,15 +38,6 @@ from grasplib.sweep import DATA_DIR, Sweep, read_sweep, sweep_length, sweep_widt
 #: Mean-force tolerance: relative, and absolute (for means near zero).
 REL_TOL, ABS_TOL = 1e-2, 1e-4
 REFINE = 4.0
-
-
-def refined(options: Options) -> Options:
-    """``options`` with every numerical setting :data:`REFINE` times finer."""
-    return dataclasses.replace(options, max_step=options.max_step / REFINE,
-                               event_tol=options.event_tol / REFINE,
-                               max_turn_deg=options.max_turn_deg / REFINE,
-                               first_step=options.first_step / REFINE,
-                               max_force_change=options.max_force_change / REFINE)
 
 
 def _cell_label(s: Sweep, cell: tuple[int, ...]) -> str:
@@ -98,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         cached = read_sweep(DATA_DIR / f"sweep_{name}.npz")
         options = Options(**cached.meta["inputs"]["options"])
         t0 = time.perf_counter()
-        fine = func(options=refined(options), progress=False)
+        fine = func(options=options.refined(REFINE), progress=False)
         print(f"{name} sweep, settings / {REFINE:g}: {time.perf_counter() - t0:.1f} s wall")
         ok &= compare(name, cached, fine)
     print("converged within the conditions" if ok else "NOT converged within the conditions")

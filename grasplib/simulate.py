@@ -16,7 +16,7 @@ pool's worker, or while another thread of this process runs a parallel batch).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -50,6 +50,7 @@ from .shapes import Circle, Shape
 
 __all__ = [
     "Options",
+    "REFINABLE",
     "OUTCOMES",
     "SUCCESS_OUTCOMES",
     "Grasp",
@@ -82,6 +83,8 @@ _CHOICES = {
 #: Upper bounds of the numerical settings of :class:`Options` (larger can only be a mistake).
 _NUMERIC_BOUNDS = {"max_travel": 100.0, "max_step": 0.5, "event_tol": 1e-4,
                    "max_turn_deg": 180.0, "first_step": 0.5, "max_force_change": 1.0}
+#: The continuation's numerical settings, each finer when smaller (:meth:`Options.refined`).
+REFINABLE = ("max_step", "event_tol", "max_turn_deg", "first_step", "max_force_change")
 
 
 @dataclass(frozen=True)
@@ -177,6 +180,12 @@ class Options:
         if self.event_tol >= self.max_step:
             raise ValueError(f"event_tol ({self.event_tol:g}) must be smaller than max_step "
                              f"({self.max_step:g})")
+
+    def refined(self, factor: float = 4.0) -> Options:
+        """These options with every numerical setting of the continuation
+        (:data:`REFINABLE`) divided by ``factor`` (at least 1); the convergence checks use 4."""
+        check_range("factor", factor, 1.0, 1e6)
+        return replace(self, **{name: getattr(self, name) / factor for name in REFINABLE})
 
 
 @dataclass

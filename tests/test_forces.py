@@ -18,9 +18,7 @@ from grasplib.sweep import batch_ranges
 MU = 2.0
 DEFAULT = Options()
 #: every numerical setting four times finer
-REFINED = Options(max_step=DEFAULT.max_step / 4, event_tol=DEFAULT.event_tol / 4,
-                  max_turn_deg=DEFAULT.max_turn_deg / 4, first_step=DEFAULT.first_step / 4,
-                  max_force_change=DEFAULT.max_force_change / 4)
+REFINED = DEFAULT.refined(4)
 
 
 def _sample(seed: int, n_any: int, n_straight: int = 0, n_stick: int = 0) -> dict:

@@ -198,6 +198,16 @@ def test_tolerances_and_steps_have_upper_bounds(kwargs, name) -> None:
         Options(**kwargs)
 
 
+def test_refined_divides_the_numerical_settings_only() -> None:
+    base = Options(lock="separate", max_travel=3.0)
+    fine = base.refined(4)
+    assert fine.max_step == 0.005 and fine.event_tol == 2.5e-9 and fine.max_turn_deg == 0.75
+    assert fine.first_step == 2.5e-4 and fine.max_force_change == 0.0125
+    assert (fine.max_travel, fine.static_friction, fine.lock) == (3.0, 1.0, "separate")
+    with pytest.raises(ValueError, match="factor"):
+        base.refined(0.5)
+
+
 def test_a_first_step_longer_than_max_step_is_max_step() -> None:
     f = Finger(25, 45, 0.1)
     runs = [simulate(f, 0.5, 0.8, options=Options(max_step=0.01, first_step=h))

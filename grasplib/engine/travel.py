@@ -314,7 +314,7 @@ def _start_contact(p, cfg, S, N, A, W, H, kind, y_at, after_separation):
         # step later (the friction ratio can fall back inside the cone within it): where a
         # probe just past the onset slips, the first step is that short
         probe = y_at + 4.0 * cfg[C_EVENT_TOL] * l
-        if evaluate(_TS, p, probe, A, q1, q2, 0.0, cfg)[10] == _E_SLIP:
+        if evaluate(_TS, p, probe, A, q1, q2, 0.0, cfg)[_R_EVENT] == _E_SLIP:
             S[_H] = probe - y_at
     elif kind == _K_LINK2:
         q1, q2 = p[_PHI1], p[_PHI1] + p[_PHI2]
