@@ -34,7 +34,7 @@ from .objects import (
 __all__ = ["HALF_PI", "TWO_POINT_TOL", "wrap", "tip_ik", "limit_margin", "at_limit",
            "boundary_param", "normal_of", "normal_at", "line_contact_param", "link1_margin",
            "link1_gap", "link2_penetrates", "encloses", "enclosure_angle", "wrap_pose",
-           "wrap_test", "elbow_branch", "elbow_angle", "seg_dist"]
+           "wrap_test", "elbow_branch", "elbow_angle", "seg_dist", "segment_clearance"]
 
 HALF_PI = 0.5 * np.pi
 #: Two-point contact counts from a clearance of ``-TWO_POINT_TOL l`` (round-off of a tangency).
@@ -148,6 +148,18 @@ def _line_offsets(sh, jx, jy, q, cx, cy):
     nu = q if d >= 0.0 else q + np.pi
     px, py = point(sh, param_of_normal(sh, nu), cx, cy)
     return abs(d) - support(sh, nu), (px - jx) * c + (py - jy) * sn
+
+
+@jit
+def segment_clearance(sh, jx, jy, q, cx, cy, l):
+    """The object against the segment from ``J`` along angle ``q`` (length ``l``):
+    ``(gap, foot, side)``, the clearance from the segment's interior (``inf`` where the foot
+    of the object's nearest point lies outside it), that foot's position along the segment,
+    and ``side`` +1 with the object on the segment's left (the finger's inner side), else -1."""
+    d = -(cx - jx) * np.sin(q) + (cy - jy) * np.cos(q)
+    gap, foot = _line_offsets(sh, jx, jy, q, cx, cy)
+    inside = foot > 0.0 and foot < l
+    return (gap if inside else np.inf), foot, (1.0 if d >= 0.0 else -1.0)
 
 
 @jit

@@ -71,6 +71,7 @@ from .cases import (
     tip_slide_valid,
 )
 from .finger import (
+    TWO_POINT_TOL,
     at_limit,
     boundary_param,
     elbow_branch,
@@ -82,10 +83,21 @@ from .finger import (
     normal_at,
     normal_of,
     seg_dist,
+    segment_clearance,
     wrap,
     wrap_test,
 )
-from .objects import CIRCLE, _clip, _max, _min, _sign, distance, param_of_normal, point
+from .objects import (
+    CIRCLE,
+    _clip,
+    _max,
+    _min,
+    _sign,
+    distance,
+    frame,
+    param_of_normal,
+    point,
+)
 
 __all__ = ["S_ROWS", "N_ROWS", "HISTORY_FIELDS", "new_state", "run_grasp", "run_serial",
            "run_parallel"]
@@ -446,11 +458,9 @@ def _handle(p, cfg, S, N, A, W, H, y, ev, code, case, cy):
         sigma = 1.0 if ev[_R_FT] >= 0.0 else -1.0
         z = _z(p, q1, q2, ev[_R_ALPHA], ev[_R_FN])
         if cfg[C_BREAKAWAY] == 0.0:
-            z_new, ok = solve_tip_slide_from_rest(p, y, ev[_R_ALPHA], sigma,
-                                                  cfg[C_DERIVED] != 0.0)
-            if ok:
-                z = z_new
-        _to_tip_slide(p, S, N, A, z, sigma)
+            _release(p, cfg, S, N, A, W, H, y, q1, q2, ev[_R_ALPHA], sigma)
+        else:
+            _to_tip_slide(p, S, N, A, z, sigma)
     elif code == _E_PULL:
         _pull(p, cfg, S, N, A, W, H, y, ev)
     elif code == _E_TO_L2:  # onto link 2, from the tip or from the joint-2 vertex
@@ -705,6 +715,269 @@ def _snap_link2(p, cfg, S, N, A, W, H, q0):
         fn = link2_normal_force(p, qf, q2f, sf)
         at = line_contact_param(sh, q2f)
         _to_tip_slide(p, S, N, A, _z(p, qf, q2f, at, fn), 1.0)
+
+
+# -- the release after a breakaway ------------------------------------------------------
+
+#: The release's free flight: the largest turn of a joint per sample (radians); a finger whose
+#: deflections are all below ``_AT_REST`` (radians) is back at rest.
+_FLIGHT_TURN = 0.002
+_AT_REST = 1e-9
+#: Hand-overs between a sliding tip and the free flight within one release, at most.
+_RELEASE_LEGS = 8
+#: Bisection steps that locate where a release's slide stops or leaves the object, or where
+#: its flight meets it.
+_RELEASE_BISECTIONS = 50
+
+
+@jit_inline
+def _release_drive(p, sh, a, sig, q1, q2):
+    """The released finger with its tip on the object at parameter ``a``, sliding in the
+    direction ``sig`` of ``a``: ``(lam, v, den)``.
+
+    The finger descends in its spring potential, ``theta' = -K theta + J^T f`` (the same
+    damping at both joints; ``J`` the tip's Jacobian), with the contact force
+    ``f = lam (n - mu u)``: ``n`` the object's outward normal, ``u`` the sliding direction,
+    the kinetic friction opposing the slide. ``lam`` keeps the tip on the object (its normal
+    speed zero), ``v`` is the tip's speed along ``u``; ``den`` is ``n . J J^T (n - mu u)``,
+    negative where friction is strong enough to turn the normal force against the motion
+    (then a slide is unstable: the tip leaves or jams).
+    """
+    k1, k2, mu, l = p[_K1], p[_K2], p[_MU], p[_L]
+    cn, sn = frame(sh, a)[6:8]
+    nx, ny = sn, -cn
+    ux, uy = sig * cn, sig * sn
+    s1, c1, s2, c2 = np.sin(q1), np.cos(q1), np.sin(q2), np.cos(q2)
+    jax, jay = -l * (s1 + s2), l * (c1 + c2)  # the tip per unit theta1
+    jbx, jby = -l * s2, l * c2  # per unit theta2
+    th1, th2 = q1 - p[_PHI1], wrap(q2 - q1) - p[_PHI2]
+    g1, g2 = -k1 * th1, -k2 * th2
+    vx, vy = jax * g1 + jbx * g2, jay * g1 + jby * g2  # the tip's velocity without contact
+    fx, fy = nx - mu * ux, ny - mu * uy
+    t1, t2 = jax * fx + jay * fy, jbx * fx + jby * fy
+    wx, wy = jax * t1 + jbx * t2, jay * t1 + jby * t2  # per unit lam
+    den = nx * wx + ny * wy
+    lam = -(nx * vx + ny * vy) / den
+    v = ux * (vx + lam * wx) + uy * (vy + lam * wy)
+    return lam, v, den
+
+
+@jit
+def _release_stop(p, sh, y, a, sig, derived):
+    """The slide of :func:`_release_drive` at parameter ``a``: 0 it goes on, 1 it stops there
+    (or friction jams it), 2 the finger leaves the object (or the tip cannot reach it)."""
+    q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
+    if math.isnan(q1):
+        return 2
+    lam, v, den = _release_drive(p, sh, a, sig, q1, q2)
+    if den <= 0.0:
+        # friction this strong makes a slide unstable: the finger leaves where the descent
+        # without contact moves the tip off the object (lam > 0 then), else the tip jams
+        return 2 if lam > 0.0 else 1
+    if lam <= 0.0:
+        return 2
+    return 1 if v <= 0.0 else 0
+
+
+@jit
+def _release_slide(p, cfg, y, a0, sig):
+    """The tip of the released finger slides along the object from parameter ``a0`` in the
+    direction ``sig``, sampled as :func:`_scan_tip_slip` samples.
+
+    Returns ``(kind, q1, q2, alpha, lam)`` at the first sample with: 0 the slide stopping
+    (a sliding equilibrium, located by bisection), 1 link 1 touching the object (two-point
+    contact), 2 link 2 tangent at the tip, 3 the tip sliding off, 4 the deflection limit,
+    5 the finger leaving the object (where it does, located by bisection); kind -1 where
+    none occurs within a quarter turn.
+    """
+    derived, face = cfg[C_DERIVED] != 0.0, cfg[C_FACE] != 0.0
+    l, xc = p[_L], p[_XC]
+    sh = shape_of(p)
+    cy = p[_Y0] - y
+    a_prev = a0
+    for j in range(_SLIP_SAMPLES.size):
+        a = a0 + sig * _SLIP_SAMPLES[j]
+        stop = _release_stop(p, sh, y, a, sig, derived)
+        if stop != 0:
+            lo, hi = a_prev, a
+            for _ in range(_RELEASE_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                if _release_stop(p, sh, y, mid, sig, derived) == stop:
+                    hi = mid
+                else:
+                    lo = mid
+            # a stop is an equilibrium: either end; a departure leaves from where it must
+            a = lo if stop == 1 else hi
+            q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
+            if math.isnan(q1):  # out of reach: leave from the last reachable point
+                a = lo
+                q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
+            lam = _release_drive(p, sh, a, sig, q1, q2)[0]
+            return (0 if stop == 1 else 5), q1, q2, a, lam
+        q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
+        rel = wrap(q2 - normal_of(sh, a))
+        kind = -1
+        if link1_margin(q1, xc, cy, sh, l) < 0.0:
+            kind = 1
+        elif np.sin(rel) < 0.0:
+            kind = 2
+        elif np.cos(rel) < 0.0:
+            kind = 3
+        elif at_limit(q1, q2, face):
+            kind = 4
+        if kind >= 0:
+            return kind, q1, q2, a, _NAN
+        a_prev = a
+    return -1, _NAN, _NAN, _NAN, _NAN
+
+
+@jit_inline
+def _flight_pose(p, th1, th2, s):
+    """Link angles of the free flight ``theta_i(s) = theta_i(0) exp(-k_i s / k_max)``."""
+    kmax = _max(p[_K1], p[_K2])
+    q1 = p[_PHI1] + th1 * np.exp(-p[_K1] / kmax * s)
+    return q1, q1 + p[_PHI2] + th2 * np.exp(-p[_K2] / kmax * s)
+
+
+@jit
+def _touch(p, sh, cy, q1, q2):
+    """The part of the finger (link angles ``q1, q2``) nearest to meeting the object:
+    ``(kind, clearance, foot)``, kind a :class:`grasplib.codes.ContactKind` (``OUTSIDE``
+    where the object is on a link's outer side, or on link 2's outer side at the tip), foot
+    the position along link 2."""
+    l, xc = p[_L], p[_XC]
+    j2x, j2y = l * np.cos(q1), l * np.sin(q1)
+    tx, ty = j2x + l * np.cos(q2), j2y + l * np.sin(q2)
+    g1, _, side1 = segment_clearance(sh, 0.0, 0.0, q1, xc, cy, l)
+    g2, foot, side2 = segment_clearance(sh, j2x, j2y, q2, xc, cy, l)
+    gt = distance(sh, tx, ty, xc, cy)
+    gj = distance(sh, j2x, j2y, xc, cy)
+    kind, gap = (_K_LINK1 if side1 > 0.0 else _K_OUTSIDE), g1
+    if gt < gap:
+        kind, gap = (_K_TIP if side2 > 0.0 else _K_OUTSIDE), gt
+    if g2 < gap:
+        kind, gap = (_K_LINK2 if side2 > 0.0 else _K_OUTSIDE), g2
+    if gj < gap:
+        kind, gap = _K_JOINT2, gj
+    return kind, gap, foot
+
+
+@jit
+def _release_flight(p, y, q1, q2):
+    """The released finger, clear of the object, relaxes from link angles ``q1, q2``
+    towards its rest shape along the descent of :func:`_release_drive` without contact,
+    :func:`_flight_pose`, sampled so that no joint turns more than :data:`_FLIGHT_TURN`.
+
+    Returns ``(kind, q1, q2, foot)`` where a part first meets the object (the pose just
+    before, located by bisection; kind and foot as :func:`_touch`), or kind ``NONE`` and
+    the rest pose."""
+    sh = shape_of(p)
+    cy = p[_Y0] - y
+    tol = TWO_POINT_TOL * p[_L]
+    kmax = _max(p[_K1], p[_K2])
+    c1, c2 = p[_K1] / kmax, p[_K2] / kmax
+    th1, th2 = q1 - p[_PHI1], wrap(q2 - q1) - p[_PHI2]
+    s = 0.0
+    for _ in range(100000):
+        e1, e2 = abs(th1) * np.exp(-c1 * s), abs(th2) * np.exp(-c2 * s)
+        if _max(e1, e2) < _AT_REST:
+            break
+        s_new = s + _min(_FLIGHT_TURN / _max(c1 * e1, c2 * e2), 0.5 / _min(c1, c2))
+        qa, qb = _flight_pose(p, th1, th2, s_new)
+        kind, gap, foot = _touch(p, sh, cy, qa, qb)
+        if gap < -tol:
+            lo, hi = s, s_new
+            for _ in range(_RELEASE_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                qa, qb = _flight_pose(p, th1, th2, mid)
+                if _touch(p, sh, cy, qa, qb)[1] < -tol:
+                    hi = mid
+                else:
+                    lo = mid
+            qa, qb = _flight_pose(p, th1, th2, hi)
+            kind, gap, foot = _touch(p, sh, cy, qa, qb)
+            qa, qb = _flight_pose(p, th1, th2, lo)
+            return kind, qa, qb, foot
+        s = s_new
+    return _K_NONE, p[_PHI1], p[_PHI1] + p[_PHI2], _NAN
+
+
+@jit
+def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
+    """The snap at a breakaway (``Options.breakaway='snap'``): the stored spring energy is
+    released and the finger relaxes from its stuck pose towards its rest shape, the object
+    an obstacle; the first contact state it comes to rest in, or meets, is the new state.
+
+    The tip slides on the object while the descent presses it there (:func:`_release_slide`):
+    the slide stopping is a sliding tip (the ``'continue'`` reading's state where the slide
+    is stable at once), link 1 or link 2 reaching the object are two-point or link-2
+    contact. Where the descent lifts the tip off, the finger flies free
+    (:func:`_release_flight`) to the first part that meets the object: link 2, joint 2 or
+    link 1 begin that contact, the tip sticks where the friction cone holds it and slides on
+    where it does not; a finger back at rest without a contact goes on to the next one.
+    """
+    l = p[_L]
+    sh = shape_of(p)
+    cy = p[_Y0] - y
+    derived = cfg[C_DERIVED] != 0.0
+    sliding = True
+    for _ in range(_RELEASE_LEGS):
+        if sliding:
+            kind, q1, q2, alpha, lam = _release_slide(p, cfg, y, alpha, sig)
+            S[_Q1], S[_Q2], S[_ALPHA] = q1, q2, alpha
+            if kind == 5:
+                sliding = False
+            elif kind < 0:
+                N[_OUTCOME] = _SOLVER_FAILURE
+                return
+            elif kind == 0:
+                z = _z(p, q1, q2, alpha, lam)
+                z_eq, ok = solve_tip_slide(p, y, z, sig, derived, SLIDE_ITERATIONS)
+                qe = p[_PHI1] + z_eq[0]
+                if ok and tip_slide_valid(sh, z_eq[2], qe, qe + p[_PHI2] + z_eq[1], z_eq[3]):
+                    z = z_eq
+                _to_tip_slide(p, S, N, A, z, sig)
+                return
+            elif kind == 1:
+                tx, ty = _tip(q1, q2, l)
+                _two_point(p, cfg, N, q1, q2, tx, ty, cy, _NO, q1)
+                return
+            elif kind == 2:
+                _enter_link2(p, S, N, A, q1, l)
+                return
+            else:
+                N[_OUTCOME] = _SLID_OFF if kind == 3 else _LIMIT
+                return
+            continue
+        kind, q1, q2, foot = _release_flight(p, y, q1, q2)
+        S[_Q1], S[_Q2] = q1, q2
+        S[_ALPHA] = _NAN
+        if kind == _K_TIP:
+            p[_ELBOW] = 1.0 if wrap(q2 - q1) >= 0.0 else -1.0
+            tx, ty = _tip(q1, q2, l)
+            _stick(p, S, N, A, tx, ty)
+            row = np.empty(14)
+            _store(evaluate(_TS, p, y, A, q1, q2, 0.0, cfg), y, row)
+            if row[_R_EVENT] == _E_SLIP:
+                sig = 1.0 if row[_R_FT] >= 0.0 else -1.0
+                alpha = A[_ALPHA_S]
+                sliding = True
+                continue
+            if row[_R_EVENT] == _E_PULL:
+                _pull(p, cfg, S, N, A, W, H, y, row)
+            return
+        if kind == _K_LINK2:
+            _enter_link2(p, S, N, A, q1, foot)
+        elif kind == _K_JOINT2:
+            _enter_joint2(p, S, N, A, q1)
+        elif kind == _K_LINK1:
+            _enter_link1(p, cfg, S, N, A, H)
+        elif kind == _K_OUTSIDE:
+            N[_OUTCOME] = _OUTSIDE
+        else:
+            _separate(p, cfg, S, N, A, W, H, y)
+        return
+    N[_OUTCOME] = _JAMMED
 
 
 # -- one trial ------------------------------------------------------------------------------
