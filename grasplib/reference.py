@@ -357,6 +357,226 @@ def _solve_j2(prev: _Sol, c, r, phi1, k1, mu) -> _Sol:
 
 
 # ---------------------------------------------------------------------------------------------
+# The release at a breakaway (MODEL.md 5.4)
+#
+# The released finger descends in its spring potential with the same damping at both joints,
+# theta' = -K theta + J^T f (K = diag(k1, k2), J the tip's Jacobian with respect to
+# (theta1, theta2), f the contact force on the finger at the tip), the object an obstacle at the
+# fixed travel of the breakaway.  The tip slides along the circle while the descent presses it
+# there; where it lifts off the finger flies free until a part of it meets the object.
+# ---------------------------------------------------------------------------------------------
+
+RELEASE_SAMPLES = 720  # samples of a release slide over a quarter turn of the contact angle
+RELEASE_BISECTIONS = 50  # bisection steps that locate a stop, a departure or a touch
+FLIGHT_TURN = 0.002  # largest turn of a joint per sample of the free flight (rad)
+AT_REST = 1e-9  # deflections (rad) below which the flying finger is back at rest
+RELEASE_LEGS = 8  # hand-overs between slide and flight within one release, at most
+
+
+def _tip_pose(
+    c: tuple[float, float], r: float, al: float, elbow: float, phi1: float, phi2: float
+) -> tuple[float, float] | None:
+    """Deflections (th1, th2) with the tip on the circle at contact angle ``al``.
+
+    Inverse kinematics (eq. 1) on the elbow branch ``elbow`` (+1: gamma >= 0); None where the
+    point is out of reach.
+    """
+    px, py = c[0] + r * math.sin(al), c[1] - r * math.cos(al)
+    cos_g = (px * px + py * py) / (2.0 * L * L) - 1.0
+    if not -1.0 <= cos_g <= 1.0:
+        return None
+    gamma = elbow * math.acos(cos_g)
+    th1 = math.atan2(py, px) - 0.5 * gamma - phi1
+    return th1, gamma - phi2
+
+
+def _release_drive(
+    th1: float, th2: float, al: float, sigma: float, phi1: float, phi2: float, k1: float,
+    mu: float,
+) -> tuple[float, float, float]:
+    """Descent of the released finger with its tip sliding on the circle: (lam, v, den).
+
+    The contact force on the finger is f = lam (n - mu u) (n the outward normal at ``al``,
+    u = sigma t the sliding direction, kinetic friction against it).  With g = -K theta and
+    the tip velocity without contact vg = J g, the tip velocity is vg + lam w with
+    w = J J^T (n - mu u); ``lam`` keeps its normal component zero, ``v`` is its component
+    along u and ``den`` = n . w (``den <= 0``: friction turns the normal force against the
+    motion, a slide is unstable).
+    """
+    q1, q2, _, _ = _kinematics(th1, th2, phi1, phi2)
+    n = (math.sin(al), -math.cos(al))
+    u = (sigma * math.cos(al), sigma * math.sin(al))
+    ja = (-L * (math.sin(q1) + math.sin(q2)), L * (math.cos(q1) + math.cos(q2)))  # dP/dth1
+    jb = (-L * math.sin(q2), L * math.cos(q2))  # dP/dth2
+    g1, g2 = -k1 * th1, -K2 * th2
+    vg = (ja[0] * g1 + jb[0] * g2, ja[1] * g1 + jb[1] * g2)
+    f = (n[0] - mu * u[0], n[1] - mu * u[1])
+    t1, t2 = _dot(ja, f), _dot(jb, f)  # J^T f per unit lam
+    w = (ja[0] * t1 + jb[0] * t2, ja[1] * t1 + jb[1] * t2)
+    den = _dot(n, w)
+    nv = _dot(n, vg)
+    if den != 0.0:
+        lam = -nv / den
+    else:
+        lam = math.copysign(math.inf, -nv) if nv != 0.0 else math.nan
+    v = _dot(u, vg) + lam * _dot(u, w) if math.isfinite(lam) else math.nan
+    return lam, v, den
+
+
+def _release_stop(
+    c: tuple[float, float], r: float, al: float, sigma: float, elbow: float, phi1: float,
+    phi2: float, k1: float, mu: float,
+) -> int:
+    """State of the release slide at contact angle ``al``.
+
+    Returns 0 the slide goes on, 1 it stops there (a sliding equilibrium, or friction jams
+    the tip), 2 the finger leaves the object (or the tip cannot reach it).
+    """
+    pose = _tip_pose(c, r, al, elbow, phi1, phi2)
+    if pose is None:
+        return 2
+    lam, v, den = _release_drive(pose[0], pose[1], al, sigma, phi1, phi2, k1, mu)
+    if den <= 0.0:
+        return 2 if lam > 0.0 else 1
+    if lam <= 0.0:
+        return 2
+    return 1 if v <= 0.0 else 0
+
+
+def _release_slide(
+    c: tuple[float, float], r: float, al0: float, sigma: float, elbow: float, phi1: float,
+    phi2: float, k1: float, mu: float,
+) -> tuple[str | None, float, float, float, float]:
+    """Slide of the released tip from contact angle ``al0`` in the direction ``sigma``.
+
+    The contact angle is sampled at al0 + sigma j (pi/2) / 720, j = 1..720.  At each sample
+    the slide is first tested for a stop or a departure (:func:`_release_stop`, located
+    between samples by bisection), then the pose for link 1 penetrating the circle, link 2
+    turning past the tip's tangent (sin(q2 - alpha) < 0), the tip sliding off
+    (cos(q2 - alpha) < 0) and the deflection limit (q1 < 0).
+
+    Returns
+    -------
+    tuple
+        ``(kind, th1, th2, alpha, lam)`` with kind ``"stop"`` (a sliding equilibrium, ``lam``
+        its normal force), ``"leave"`` (the finger lifts off there), ``"tip+L1"``, ``"L2"``,
+        ``"slid_off"``, ``"limit"``, or None (nothing within a quarter turn).
+    """
+    def stop_at(al: float) -> int:
+        return _release_stop(c, r, al, sigma, elbow, phi1, phi2, k1, mu)
+
+    al_prev = al0
+    for j in range(1, RELEASE_SAMPLES + 1):
+        al = al0 + sigma * j * HALF_PI / RELEASE_SAMPLES
+        stop = stop_at(al)
+        if stop != 0:
+            lo, hi = al_prev, al
+            for _ in range(RELEASE_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                if stop_at(mid) == stop:
+                    hi = mid
+                else:
+                    lo = mid
+            # a stop is an equilibrium (either end); a departure leaves from where it must
+            al = lo if stop == 1 else hi
+            pose = _tip_pose(c, r, al, elbow, phi1, phi2)
+            if pose is None:  # out of reach: leave from the last reachable point
+                al = lo
+                pose = _tip_pose(c, r, al, elbow, phi1, phi2)
+            lam = _release_drive(pose[0], pose[1], al, sigma, phi1, phi2, k1, mu)[0]
+            return ("stop" if stop == 1 else "leave"), pose[0], pose[1], al, lam
+        th1, th2 = _tip_pose(c, r, al, elbow, phi1, phi2)
+        q1, q2, _, _ = _kinematics(th1, th2, phi1, phi2)
+        d1, _ = _segment_distance(c, (0.0, 0.0), q1)
+        kind = None
+        if d1 < r - PEN_TOL:
+            kind = "tip+L1"
+        elif math.sin(q2 - al) < 0.0:
+            kind = "L2"
+        elif math.cos(q2 - al) < 0.0:
+            kind = "slid_off"
+        elif q1 < 0.0:
+            kind = "limit"
+        if kind is not None:
+            return kind, th1, th2, al, math.nan
+        al_prev = al
+    return None, math.nan, math.nan, math.nan, math.nan
+
+
+def _flight_pose(th1: float, th2: float, s: float, k1: float) -> tuple[float, float]:
+    """Deflections of the free flight, theta_i(s) = theta_i(0) exp(-k_i s / max(k1, k2))."""
+    k_max = max(k1, K2)
+    return th1 * math.exp(-k1 / k_max * s), th2 * math.exp(-K2 / k_max * s)
+
+
+def _touch(
+    th1: float, th2: float, c: tuple[float, float], r: float, phi1: float, phi2: float
+) -> tuple[str, float, float]:
+    """The part of the finger nearest to meeting the circle: (kind, clearance, foot).
+
+    Kinds: ``"L1"`` / ``"L2"`` the interior of link 1 / link 2 with the circle on its inner
+    side (``foot``: the contact position along link 2), ``"J2"`` joint 2, ``"tip"`` the tip
+    with the centre on the inner side of link 2's line, ``"outside"`` a link (or the tip)
+    with the circle on its outer side.
+    """
+    q1, q2, j2, tip = _kinematics(th1, th2, phi1, phi2)
+    d1, t1 = _segment_distance(c, (0.0, 0.0), q1)
+    d2, t2 = _segment_distance(c, j2, q2)
+    g1 = d1 - r if 0.0 < t1 < L else math.inf
+    g2 = d2 - r if 0.0 < t2 < L else math.inf
+    inner1 = _dot(c, _normal(q1)) >= 0.0
+    inner2 = _dot(_sub(c, j2), _normal(q2)) >= 0.0
+    gt = math.hypot(*_sub(tip, c)) - r
+    gj = math.hypot(*_sub(j2, c)) - r
+    kind, gap = ("L1" if inner1 else "outside"), g1
+    if gt < gap:
+        kind, gap = ("tip" if inner2 else "outside"), gt
+    if g2 < gap:
+        kind, gap = ("L2" if inner2 else "outside"), g2
+    if gj < gap:
+        kind, gap = "J2", gj
+    return kind, gap, t2
+
+
+def _release_flight(
+    th1: float, th2: float, c: tuple[float, float], r: float, phi1: float, phi2: float,
+    k1: float,
+) -> tuple[str | None, float, float, float]:
+    """Free flight of the released finger from deflections (th1, th2), clear of the circle.
+
+    The descent without contact (:func:`_flight_pose`) is sampled so that no joint turns by
+    more than :data:`FLIGHT_TURN` per sample, until a part of the finger penetrates the
+    circle by more than ``PEN_TOL`` l; the touching pose is then located by bisection.
+
+    Returns
+    -------
+    tuple
+        ``(kind, th1, th2, foot)``: kind and foot as :func:`_touch` at the first touch (the
+        pose just before it), or kind None and the rest pose if the finger comes back to rest
+        without meeting the circle.
+    """
+    k_max = max(k1, K2)
+    c1, c2 = k1 / k_max, K2 / k_max
+    s = 0.0
+    while True:
+        e1, e2 = abs(th1) * math.exp(-c1 * s), abs(th2) * math.exp(-c2 * s)
+        if max(e1, e2) < AT_REST:
+            return None, 0.0, 0.0, math.nan
+        s_new = s + min(FLIGHT_TURN / max(c1 * e1, c2 * e2), 0.5 / min(c1, c2))
+        if _touch(*_flight_pose(th1, th2, s_new, k1), c, r, phi1, phi2)[1] < -PEN_TOL * L:
+            lo, hi = s, s_new
+            for _ in range(RELEASE_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                if _touch(*_flight_pose(th1, th2, mid, k1), c, r, phi1, phi2)[1] < -PEN_TOL * L:
+                    hi = mid
+                else:
+                    lo = mid
+            kind, _, foot = _touch(*_flight_pose(th1, th2, hi, k1), c, r, phi1, phi2)
+            return (kind, *_flight_pose(th1, th2, lo, k1), foot)
+        s = s_new
+
+
+# ---------------------------------------------------------------------------------------------
 # The grasp simulation
 # ---------------------------------------------------------------------------------------------
 
@@ -535,38 +755,176 @@ class _Grasp:
                 return
             self._enter(_Sol("L2", sol.th1, 0.0, sol.fn, alpha=q2, s=0.0))
 
-    def _stick_slip(self, sol: _Sol) -> _Sol | None:
-        """Stick/slip decision of 5.3.  Returns the accepted state, or None on separation."""
+    def _stick_slip(self, sol: _Sol) -> str:
+        """Stick/slip decision of 5.3: ``"pull"``, ``"slip"`` (breakaway) or ``"stick"``."""
         fn, ft, mu = sol.fn, sol.ft, self.mu
-        args = (self.c, self.r, self.phi1, self.phi2, self.k1, mu)
         if fn < 0.0 and abs(ft) <= mu * abs(fn):
-            # Sticking would need a pulling normal force: look for a sliding state.
-            for sigma in (1.0, -1.0):
-                for x0 in (
-                    [0.0, 0.0, sol.alpha, 1e-3],
-                    [sol.th1, sol.th2, sol.alpha, max(abs(fn), 1e-3)],
-                ):
-                    cand = _try_tk(x0, *args, sigma)
-                    if _tk_valid(cand, self.phi1, self.phi2):
-                        return cand
-            return None
+            return "pull"
         if abs(ft) > mu * fn:
-            # Breakaway: "snap" re-solve from the undeflected guess.
-            sigma = 1.0 if ft > 0.0 else -1.0
-            cand = _try_tk([0.0, 0.0, sol.alpha, 1e-3], *args, sigma)
-            if _tk_valid(cand, self.phi1, self.phi2):
-                return cand
-            return sol  # no valid snapped state: the stuck state is continued
-        return sol
+            return "slip"
+        return "stick"
+
+    def _pull(self, sol: _Sol) -> _Sol | None:
+        """Sticking would need a pulling normal force: a sliding state, or None (separation)."""
+        args = (self.c, self.r, self.phi1, self.phi2, self.k1, self.mu)
+        for sigma in (1.0, -1.0):
+            for x0 in (
+                [0.0, 0.0, sol.alpha, 1e-3],
+                [sol.th1, sol.th2, sol.alpha, max(abs(sol.fn), 1e-3)],
+            ):
+                cand = _try_tk(x0, *args, sigma)
+                if _tk_valid(cand, self.phi1, self.phi2):
+                    return cand
+        return None
+
+    def _pose(self, case: str, th1: float, th2: float, alpha: float = 0.0) -> _Sol:
+        """A finger pose without a solved force (for the record and the end-of-grasp tests)."""
+        return _Sol(case, th1, th2, 0.0, alpha=alpha)
+
+    def _land_link2(self, th1: float, th2: float, s: float) -> None:
+        """The released finger meets the object with link 2 at ``s``: the L2 state begins.
+
+        The normal force of the next solve's initial guess is the joint-1 balance of 5.2 (the
+        pose is not yet an equilibrium; joint 1, the softer, still holds its deflection).
+        """
+        q1, q2, _, _ = _kinematics(th1, th2, self.phi1, self.phi2)
+        gamma = self.phi2 + th2
+        lever = L * math.cos(gamma) + s + self.mu * L * math.sin(gamma)
+        fn = max(-self.k1 * th1 / lever, 0.0) if lever > 0.0 else 0.0
+        self._enter(_Sol("L2", th1, th2, fn, alpha=q2, s=s))
+
+    def _land_joint2(self, th1: float, th2: float) -> None:
+        """The released finger meets the object with joint 2: the J2 state begins (th2 = 0;
+        the normal force guess from the joint-1 balance of 5.5)."""
+        q1, _, j2, _ = _kinematics(th1, th2, self.phi1, self.phi2)
+        al = _alpha_of(j2, self.c)
+        nf, t = (math.sin(al), -math.cos(al)), (math.cos(al), math.sin(al))
+        lever = _cross(j2, nf) - self.mu * _cross(j2, t)
+        fn = max(self.k1 * th1 / lever, 0.0) if lever != 0.0 else 0.0
+        self._enter(_Sol("J2", th1, 0.0, fn, alpha=al))
+
+    def _release(self, sol: _Sol) -> None:
+        """The release at a breakaway (MODEL.md 5.4): the stored spring energy is released.
+
+        The finger relaxes from the stuck pose ``sol`` towards its rest shape, the object (at
+        the current travel) an obstacle, and the first contact state it comes to rest in or
+        meets becomes the current state (or the grasp ends).  Phases, at most
+        :data:`RELEASE_LEGS` of them:
+
+        * the tip slides along the circle in the direction of ``sol.ft``
+          (:func:`_release_slide`): a stop is a sliding tip (TK, polished by the TK solve),
+          link 1 reaching the circle is two-point contact ``tip+L1``, link 2 reaching it at
+          the tip begins L2 (s = l); sliding off and the deflection limit end the grasp;
+        * where the descent lifts the tip off, the finger flies free
+          (:func:`_release_flight`): link 1 begins the L1 state (and its link-1 test), link 2
+          L2 at its foot, joint 2 J2; the tip sticks where the stuck-tip forces lie in the
+          friction cone, slides again where they do not, and is handled as a pulling stuck tip
+          where it would pull; a circle on a link's outer side is ``outside``; a finger back
+          at rest without contact separates (:meth:`_separate`).
+
+        More hand-overs than that are reported as a solver failure (the engine's ``jammed``).
+        """
+        c, r, p1, p2, k1, mu = self.c, self.r, self.phi1, self.phi2, self.k1, self.mu
+        th1, th2, al = sol.th1, sol.th2, sol.alpha
+        sigma = 1.0 if sol.ft > 0.0 else -1.0
+        elbow = 1.0 if p2 + th2 >= 0.0 else -1.0
+        sliding = True
+        for _ in range(RELEASE_LEGS):
+            if sliding:
+                al0 = al
+                kind, th1, th2, al, lam = _release_slide(c, r, al0, sigma, elbow, p1, p2, k1, mu)
+                if kind is None:
+                    self.outcome = Outcome.SOLVER_FAILURE.label
+                    return
+                if kind == "stop":
+                    cand = _try_tk([th1, th2, al, lam], c, r, p1, p2, k1, mu, sigma)
+                    if not _tk_valid(cand, p1, p2):
+                        cand = _Sol("TK", th1, th2, lam, ft=sigma * mu * lam, alpha=al,
+                                    sigma=sigma)
+                    self._enter(cand)
+                    return
+                if abs(al - al0) > 1e-9:  # the tip slid before what ends the slide
+                    self._enter(self._pose("TK", th1, th2, al))
+                else:
+                    self.sol = self._pose("TK", th1, th2, al)
+                if kind == "leave":
+                    sliding = False
+                    self.cases.append("flight")
+                elif kind == "tip+L1":
+                    self._finish_two_point("tip+L1")
+                    return
+                elif kind == "L2":
+                    self._land_link2(th1, th2, L)
+                    return
+                else:
+                    label = Outcome.SLID_OFF if kind == "slid_off" else Outcome.DEFLECTION_LIMIT
+                    self.outcome = label.label
+                    return
+                continue
+            kind, th1, th2, foot = _release_flight(th1, th2, c, r, p1, p2, k1)
+            self.sol = self._pose("flight", th1, th2)
+            if kind is None:
+                self._separate()
+                return
+            if kind == "outside":
+                self.outcome = Outcome.OUTSIDE.label
+                return
+            if kind == "L2":
+                self._land_link2(th1, th2, foot)
+                return
+            if kind == "J2":
+                self._land_joint2(th1, th2)
+                return
+            if kind == "L1":
+                q1 = p1 + th1
+                try:
+                    new = _solve_l1(c[0], c[1], r, q1, p1, k1)
+                except _SolverFailure:
+                    self.outcome = Outcome.SOLVER_FAILURE.label
+                    return
+                self._enter(new)
+                self._events_L1(new, True)
+                return
+            # the tip: stuck where it touches, with the stuck-tip forces of this pose
+            _, _, _, tip = _kinematics(th1, th2, p1, p2)
+            touch = _Sol("TS", th1, th2, 0.0, alpha=_alpha_of(tip, c), p_stuck=tip,
+                         y_stuck=self.y)
+            try:
+                ts = _solve_ts(touch, self.y, p1, p2, k1)
+            except _SolverFailure:
+                self.outcome = Outcome.SOLVER_FAILURE.label
+                return
+            decision = self._stick_slip(ts)
+            if decision == "slip":
+                th1, th2, al = ts.th1, ts.th2, ts.alpha
+                sigma = 1.0 if ts.ft > 0.0 else -1.0
+                sliding = True
+                continue
+            if decision == "pull":
+                new = self._pull(ts)
+                if new is None:
+                    self._separate()
+                    return
+                self._enter(new)
+                self._events_TK(new, True)
+                return
+            self._enter(ts)
+            self._events_TS(ts, contact_start=True)
+            return
+        self.outcome = Outcome.SOLVER_FAILURE.label  # jammed: no state after 8 hand-overs
 
     def _events_TS(self, sol: _Sol, contact_start: bool) -> None:  # noqa: N802
         c = self.c
         if not contact_start:
-            new = self._stick_slip(sol)
-            if new is None:
-                self._separate()
+            decision = self._stick_slip(sol)
+            if decision == "slip":
+                self._release(sol)
                 return
-            if new is not sol:
+            if decision == "pull":
+                new = self._pull(sol)
+                if new is None:
+                    self._separate()
+                    return
                 self._enter(new)
                 sol = new
         self._record(sol)

@@ -137,6 +137,9 @@ _TS, _TK, _L2, _J2, _L1 = (np.int64(c) for c in Case)
 (_E_NONE, _E_SLIP, _E_PULL, _E_SEPARATE, _E_LIMIT, _E_TWO_POINT, _E_TO_L2, _E_TO_J2, _E_TO_TK,
  _E_SLID_OFF, _E_TO_L1, _E_WRAP_OK, _E_FOLD, _E_LOCK) = (np.int64(e) for e in Event)
 _NO, _YES = np.bool_(False), np.bool_(True)
+#: A tip stuck for at most this many ``event_tol`` of travel slipped at its onset (the probe
+#: of :func:`_start_contact` lies 4 ``event_tol`` past it).
+_ONSET_HOLD = 16.0
 (_RUNNING, _ENVELOPING, _LINK1_WRAP, _NOT_ENVELOPING, _WRAP_FAILED, _LIMIT, _NO_CONTACT,
  _OUTSIDE, _SLID_OFF, _ESCAPED, _MAX_TRAVEL, _JAMMED, _LOCKED,
  _SOLVER_FAILURE) = (int(o) for o in Outcome)
@@ -454,12 +457,15 @@ def _handle(p, cfg, S, N, A, W, H, y, ev, code, case, cy):
         N[_OUTCOME] = _LINK1_WRAP
     elif code == _E_TWO_POINT:
         _two_point(p, cfg, N, q1, q2, ev[_R_PX], ev[_R_PY], cy, case == _L2, q1)
-    elif code == _E_SLIP:  # the stuck tip breaks away: slide, after the snap or from here
+    elif code == _E_SLIP:  # the stuck tip breaks away: the release, or slide from here
         sigma = 1.0 if ev[_R_FT] >= 0.0 else -1.0
         z = _z(p, q1, q2, ev[_R_ALPHA], ev[_R_FN])
-        if cfg[C_BREAKAWAY] == 0.0:
-            _release(p, cfg, S, N, A, W, H, y, q1, q2, ev[_R_ALPHA], sigma)
-        else:
+        # a tip that slips at the onset of its contact (see _start_contact's probe) held no
+        # spring energy to release: it slides from the start
+        held = y - A[_YS] > _ONSET_HOLD * cfg[C_EVENT_TOL] * p[_L]
+        released = (cfg[C_BREAKAWAY] == 0.0 and held
+                    and _release(p, cfg, S, N, A, W, H, y, q1, q2, ev[_R_ALPHA], sigma))
+        if not released:
             _to_tip_slide(p, S, N, A, z, sigma)
     elif code == _E_PULL:
         _pull(p, cfg, S, N, A, W, H, y, ev)
@@ -868,9 +874,9 @@ def _release_flight(p, y, q1, q2):
     towards its rest shape along the descent of :func:`_release_drive` without contact,
     :func:`_flight_pose`, sampled so that no joint turns more than :data:`_FLIGHT_TURN`.
 
-    Returns ``(kind, q1, q2, foot)`` where a part first meets the object (the pose just
-    before, located by bisection; kind and foot as :func:`_touch`), or kind ``NONE`` and
-    the rest pose."""
+    Returns ``(kind, q1, q2, foot, moved)`` where a part first meets the object (the pose
+    just before, located by bisection; kind and foot as :func:`_touch`; ``moved`` False
+    where it meets it at once), or kind ``NONE`` and the rest pose."""
     sh = shape_of(p)
     cy = p[_Y0] - y
     tol = TWO_POINT_TOL * p[_L]
@@ -897,9 +903,9 @@ def _release_flight(p, y, q1, q2):
             qa, qb = _flight_pose(p, th1, th2, hi)
             kind, gap, foot = _touch(p, sh, cy, qa, qb)
             qa, qb = _flight_pose(p, th1, th2, lo)
-            return kind, qa, qb, foot
+            return kind, qa, qb, foot, lo > 0.0
         s = s_new
-    return _K_NONE, p[_PHI1], p[_PHI1] + p[_PHI2], _NAN
+    return _K_NONE, p[_PHI1], p[_PHI1] + p[_PHI2], _NAN, _YES
 
 
 @jit
@@ -915,11 +921,17 @@ def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
     (:func:`_release_flight`) to the first part that meets the object: link 2, joint 2 or
     link 1 begin that contact, the tip sticks where the friction cone holds it and slides on
     where it does not; a finger back at rest without a contact goes on to the next one.
+
+    Returns False, changing nothing, where the descent has no direction: the tip can
+    neither slide on nor leave (a straight finger at its reach, pushed into the object), or
+    the release hands over more than :data:`_RELEASE_LEGS` times; the tip then slides on
+    from the breakaway as in the ``'continue'`` reading.
     """
     l = p[_L]
     sh = shape_of(p)
     cy = p[_Y0] - y
     derived = cfg[C_DERIVED] != 0.0
+    elbow = p[_ELBOW]
     sliding = True
     for _ in range(_RELEASE_LEGS):
         if sliding:
@@ -929,7 +941,7 @@ def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
                 sliding = False
             elif kind < 0:
                 N[_OUTCOME] = _SOLVER_FAILURE
-                return
+                return True
             elif kind == 0:
                 z = _z(p, q1, q2, alpha, lam)
                 z_eq, ok = solve_tip_slide(p, y, z, sig, derived, SLIDE_ITERATIONS)
@@ -937,19 +949,21 @@ def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
                 if ok and tip_slide_valid(sh, z_eq[2], qe, qe + p[_PHI2] + z_eq[1], z_eq[3]):
                     z = z_eq
                 _to_tip_slide(p, S, N, A, z, sig)
-                return
+                return True
             elif kind == 1:
                 tx, ty = _tip(q1, q2, l)
                 _two_point(p, cfg, N, q1, q2, tx, ty, cy, _NO, q1)
-                return
+                return True
             elif kind == 2:
                 _enter_link2(p, S, N, A, q1, l)
-                return
+                return True
             else:
                 N[_OUTCOME] = _SLID_OFF if kind == 3 else _LIMIT
-                return
+                return True
             continue
-        kind, q1, q2, foot = _release_flight(p, y, q1, q2)
+        kind, q1, q2, foot, moved = _release_flight(p, y, q1, q2)
+        if kind == _K_TIP and not moved:
+            break
         S[_Q1], S[_Q2] = q1, q2
         S[_ALPHA] = _NAN
         if kind == _K_TIP:
@@ -965,7 +979,7 @@ def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
                 continue
             if row[_R_EVENT] == _E_PULL:
                 _pull(p, cfg, S, N, A, W, H, y, row)
-            return
+            return True
         if kind == _K_LINK2:
             _enter_link2(p, S, N, A, q1, foot)
         elif kind == _K_JOINT2:
@@ -976,8 +990,9 @@ def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
             N[_OUTCOME] = _OUTSIDE
         else:
             _separate(p, cfg, S, N, A, W, H, y)
-        return
-    N[_OUTCOME] = _JAMMED
+        return True
+    p[_ELBOW] = elbow
+    return False
 
 
 # -- one trial ------------------------------------------------------------------------------
