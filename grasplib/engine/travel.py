@@ -461,10 +461,17 @@ def _handle(p, cfg, S, N, A, W, H, y, ev, code, case, cy):
         sigma = 1.0 if ev[_R_FT] >= 0.0 else -1.0
         z = _z(p, q1, q2, ev[_R_ALPHA], ev[_R_FN])
         # a tip that slips at the onset of its contact (see _start_contact's probe) held no
-        # spring energy to release: it slides from the start
+        # spring energy to release: it slides from the start, on the sliding state found
+        # from the finger at rest
+        snap = cfg[C_BREAKAWAY] == 0.0
         held = y - A[_YS] > _ONSET_HOLD * cfg[C_EVENT_TOL] * p[_L]
-        released = (cfg[C_BREAKAWAY] == 0.0 and held
-                    and _release(p, cfg, S, N, A, W, H, y, q1, q2, ev[_R_ALPHA], sigma))
+        released = snap and held and _release(p, cfg, S, N, A, W, H, y, q1, q2, ev[_R_ALPHA],
+                                               sigma)
+        if snap and not held:
+            z_rest, ok = solve_tip_slide_from_rest(p, y, ev[_R_ALPHA], sigma,
+                                                   cfg[C_DERIVED] != 0.0)
+            if ok:
+                z = z_rest
         if not released:
             _to_tip_slide(p, S, N, A, z, sigma)
     elif code == _E_PULL:
