@@ -138,8 +138,12 @@ _TS, _TK, _L2, _J2, _L1 = (np.int64(c) for c in Case)
  _E_SLID_OFF, _E_TO_L1, _E_WRAP_OK, _E_FOLD, _E_LOCK) = (np.int64(e) for e in Event)
 _NO, _YES = np.bool_(False), np.bool_(True)
 #: A tip stuck for at most this many ``event_tol`` of travel slipped at its onset (the probe
-#: of :func:`_start_contact` lies 4 ``event_tol`` past it).
+#: of :func:`_start_contact` lies 4 ``event_tol`` past it) ...
 _ONSET_HOLD = 16.0
+#: ... as did one stuck for less than this travel (``l``; near a straight finger's reach a
+#: tiny travel bends the joints by a milliradian, and a release would land the finger back
+#: at rest on the same tip contact, over and over).
+_HOLD_TRAVEL = 1e-4
 (_RUNNING, _ENVELOPING, _LINK1_WRAP, _NOT_ENVELOPING, _WRAP_FAILED, _LIMIT, _NO_CONTACT,
  _OUTSIDE, _SLID_OFF, _ESCAPED, _MAX_TRAVEL, _JAMMED, _LOCKED,
  _SOLVER_FAILURE) = (int(o) for o in Outcome)
@@ -464,7 +468,7 @@ def _handle(p, cfg, S, N, A, W, H, y, ev, code, case, cy):
         # spring energy to release: it slides from the start, on the sliding state found
         # from the finger at rest
         snap = cfg[C_BREAKAWAY] == 0.0
-        held = y - A[_YS] > _ONSET_HOLD * cfg[C_EVENT_TOL] * p[_L]
+        held = y - A[_YS] > _max(_ONSET_HOLD * cfg[C_EVENT_TOL], _HOLD_TRAVEL) * p[_L]
         released = snap and held and _release(p, cfg, S, N, A, W, H, y, q1, q2, ev[_R_ALPHA],
                                                sigma)
         if snap and not held:
@@ -800,8 +804,9 @@ def _release_slide(p, cfg, y, a0, sig):
     Returns ``(kind, q1, q2, alpha, lam)`` at the first sample with: 0 the slide stopping
     (a sliding equilibrium, located by bisection), 1 link 1 touching the object (two-point
     contact), 2 link 2 tangent at the tip, 3 the tip sliding off, 4 the deflection limit,
-    5 the finger leaving the object (where it does, located by bisection); kind -1 where
-    none occurs within a quarter turn.
+    5 the finger leaving the object (where it does, located by bisection), 6 the finger
+    straight at its reach with the tip on the object; kind -1 where none occurs within a
+    quarter turn.
     """
     derived, face = cfg[C_DERIVED] != 0.0, cfg[C_FACE] != 0.0
     l, xc = p[_L], p[_XC]
@@ -822,9 +827,8 @@ def _release_slide(p, cfg, y, a0, sig):
             # a stop is an equilibrium: either end; a departure leaves from where it must
             a = lo if stop == 1 else hi
             q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
-            if math.isnan(q1):  # out of reach: leave from the last reachable point
-                a = lo
-                q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
+            if math.isnan(q1):  # the finger straightened at its reach: no way on
+                return 6, _NAN, _NAN, lo, _NAN
             lam = _release_drive(p, sh, a, sig, q1, q2)[0]
             return (0 if stop == 1 else 5), q1, q2, a, lam
         q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
@@ -929,10 +933,13 @@ def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
     link 1 begin that contact, the tip sticks where the friction cone holds it and slides on
     where it does not; a finger back at rest without a contact goes on to the next one.
 
-    Returns False, changing nothing, where the descent has no direction: the tip can
-    neither slide on nor leave (a straight finger at its reach, pushed into the object), or
-    the release hands over more than :data:`_RELEASE_LEGS` times; the tip then slides on
-    from the breakaway as in the ``'continue'`` reading.
+    A finger that straightens with its tip on the object snaps through: its elbow bends
+    the other way and the tip slides back (further on the object is out of reach).
+
+    Returns False where the descent has no direction: the finger meets the object with its
+    tip where the flight begins, or the release hands over more than :data:`_RELEASE_LEGS`
+    times; the tip then slides on from the breakaway as in the ``'continue'`` reading (the
+    caller's state is then set again).
     """
     l = p[_L]
     sh = shape_of(p)
@@ -944,6 +951,11 @@ def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
         if sliding:
             kind, q1, q2, alpha, lam = _release_slide(p, cfg, y, alpha, sig)
             S[_Q1], S[_Q2], S[_ALPHA] = q1, q2, alpha
+            if kind == 6:  # through the straight pose: the elbow bends the other way, and the
+                # tip, out of reach further on, slides back
+                p[_ELBOW] = -p[_ELBOW]
+                sig = -sig
+                continue
             if kind == 5:
                 sliding = False
             elif kind < 0:
