@@ -5,7 +5,10 @@ simulation of Dollar & Howe (2005) exactly as the project's modelling notes desc
 the robot advances in fixed travel steps ``dy``; at every step the current contact state is
 solved (closed forms for link-1 tangency and the stuck tip, one ``scipy.optimize.root`` solve
 for link-2 contact, the sliding tip and the joint-2 vertex), then the events and transitions
-of MODEL.md section 6 are checked in the stated order.
+of MODEL.md section 6 are checked in the stated order.  At a stick -> slip breakaway the
+release of MODEL.md 5.4 is followed at the fixed travel of that step (the tip sliding along
+the object, a free flight towards the rest shape, sampled with bisection at their ends) to
+the state the finger lands in.
 
 It exists as a baseline for benchmarks and as an independent cross-check of the fast solver.
 It imports nothing from the rest of :mod:`grasplib`.
@@ -21,6 +24,7 @@ Contact-state names used in ``cases``:
 ``"TK"``  tip sliding (kinetic friction),
 ``"J2"``  joint-2 vertex,
 ``"free"`` finger back at rest after a separation, object moving towards the next contact,
+``"flight"`` the finger released at a breakaway, clear of the object (MODEL.md 5.4),
 ``"L1+L2"``, ``"L1+tip"``, ``"L2+L1"``, ``"tip+L1"``  the final two-point contact.
 """
 
@@ -777,7 +781,8 @@ class _Grasp:
                     return cand
         return None
 
-    def _pose(self, case: str, th1: float, th2: float, alpha: float = 0.0) -> _Sol:
+    @staticmethod
+    def _pose(case: str, th1: float, th2: float, alpha: float = 0.0) -> _Sol:
         """A finger pose without a solved force (for the record and the end-of-grasp tests)."""
         return _Sol(case, th1, th2, 0.0, alpha=alpha)
 
@@ -822,7 +827,8 @@ class _Grasp:
           where it would pull; a circle on a link's outer side is ``outside``; a finger back
           at rest without contact separates (:meth:`_separate`).
 
-        More hand-overs than that are reported as a solver failure (the engine's ``jammed``).
+        More hand-overs than that are reported as a solver failure (a jammed finger: not one
+        of :data:`OUTCOMES`).
         """
         c, r, p1, p2, k1, mu = self.c, self.r, self.phi1, self.phi2, self.k1, self.mu
         th1, th2, al = sol.th1, sol.th2, sol.alpha

@@ -59,10 +59,33 @@ def test_tip_contact_sticks_then_slides() -> None:
     out = reference_simulate(40, 45, K, MU, 0.5, 0.6)
     _check_result(out)
     assert out["first_contact"] == "tip"
-    assert out["cases"][:2] == ["TS", "TK"]
+    # at the breakaway the released finger lifts off, its tip lands further round the object
+    # and slides there (the engine: a sliding tip at alpha ~ 71.7 deg just after the breakaway)
+    assert out["cases"][:3] == ["TS", "flight", "TK"]
     assert out["cases"][-1] == "L2+L1"
     assert out["success"]
+    assert out["y_end"] == pytest.approx(1.349, abs=0.01)  # the engine: 1.349
     assert out["max_force"] > 1.0  # the large peak comes from the stuck phase
+
+
+@pytest.mark.parametrize(
+    ("phi1", "phi2", "r", "x_c", "y_end"),
+    [
+        (40, 45, 0.1, 0.8, 1.186),
+        (45, 45, 0.1, 0.65, 1.078),
+        (45, 45, 0.5, 0.45, 1.313),
+        (60, 15, 0.5, 0.5, 1.325),
+    ],
+)
+def test_release_at_breakaway_lands_on_link2(phi1, phi2, r, x_c, y_end) -> None:
+    """The release of MODEL.md 5.4: the stuck tip breaks away, the finger springs back clear
+    of the object and lands on link 2, which ends enveloping (both physics engines show it;
+    ``y_end`` is the compiled engine's, which the fixed step dy = 0.002 meets to 0.01)."""
+    out = reference_simulate(phi1, phi2, K, MU, r, x_c)
+    _check_result(out)
+    assert out["cases"] == ["TS", "flight", "L2", "L2+L1"]
+    assert out["success"]
+    assert out["y_end"] == pytest.approx(y_end, abs=0.01)
 
 
 def test_failures_are_labelled() -> None:
@@ -118,7 +141,8 @@ def test_grasp_range_small_objects_b() -> None:
     x_box = math.cos(math.radians(40)) + math.cos(math.radians(85))
     assert g["x_c"][0] == 0.0 and g["x_c"][-1] <= x_box + 0.1 + 1e-12
     assert len(g["outcome"]) == len(g["x_c"]) == len(g["success"]) == len(g["max_force"])
-    assert g["x_c_max"] == pytest.approx(0.79)  # paper Table 3: 0.79
+    # paper Table 3: 0.79; the release reading (MODEL.md 5.4) gives 0.81, as the engine does
+    assert g["x_c_max"] == pytest.approx(0.81)
     assert np.isfinite(g["mean_force"])
 
 
@@ -132,15 +156,17 @@ def test_grasp_range_small_objects_b() -> None:
         (25, 45, 0.1, 0.95),
         (25, 45, 0.5, 0.79),
         (25, 45, 0.9, 0.45),
-        (40, 45, 0.5, 0.60),
+        (40, 45, 0.5, 0.64),
         (40, 45, 0.9, 0.45),
     ],
 )
 def test_grasp_ranges_match_modelling_notes_and_the_engine(phi1, phi2, r, expected) -> None:
-    """The reference's range is what MODEL.md section 10 records for the default reading, and
-    the engine (``grasplib.grasp_range``) finds the same range to one offset step (the
-    reference's fixed travel step, dy = 0.002, can move the last success). One reference
-    computation serves both checks: it is the slow part."""
+    """The reference's range is what MODEL.md section 10 records for the default reading,
+    except B (40, 45) at r 0.5: 0.60 there, with the old snap; the release at the breakaway
+    (MODEL.md 5.4) gives 0.64 (the paper's Table 3: 0.66). The engine
+    (``grasplib.grasp_range``) finds the same range to one offset step (the reference's fixed
+    travel step, dy = 0.002, can move the last success). One reference computation serves
+    both checks: it is the slow part."""
     from grasplib import Finger, grasp_range
 
     g = reference_grasp_range(phi1, phi2, K, MU, r)

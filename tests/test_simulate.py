@@ -132,9 +132,15 @@ def test_stuck_tip_follows_eq1_and_the_object(grasps):
         th1 = np.degrees(np.arccos(x2 / (2 * np.cos(gamma / 2))) - gamma / 2) - f.phi1
         assert np.allclose(h.theta2[stick], th2, atol=1e-9)
         assert np.allclose(h.theta1[stick], th1, atol=1e-9)
-        # the stuck point is a material point of the object: fixed in the object's frame
+        # the stuck point is a material point of the object: fixed in the object's frame,
+        # in each stick (a new one begins after a breakaway, where the release lands the
+        # tip on the object again, or at a new tip contact)
         rel = np.stack([x2 - g.x_c, y2 - h.center_y[stick]], axis=1)
-        assert np.allclose(rel, rel[0], atol=1e-12)
+        rows = np.flatnonzero(stick)
+        after_slip = np.r_[False, h.event[:-1] == "slip"][rows]
+        run = np.cumsum((np.diff(rows, prepend=-2) > 1) | after_slip)
+        for k in np.unique(run):
+            assert np.allclose(rel[run == k], rel[run == k][0], atol=1e-12)
         n_checked += 1
     assert n_checked >= 3
 
