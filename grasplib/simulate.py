@@ -104,8 +104,10 @@ class Options:
         the tip of link 2; count every link-1 contact a success; test the contact point of
         link 2 instead of its tip; or repeat the tip test while the robot keeps moving.
     breakaway : {'snap', 'continue'}
-        When a stuck tip breaks away: re-solve the sliding contact from the undeflected finger
-        (the stored energy is released), or continue the sliding branch from the stuck state.
+        When a stuck tip breaks away: release the stored spring energy (the finger relaxes
+        towards its rest shape, the object an obstacle, and the first contact state it comes
+        to rest in or meets is the new one: a sliding tip, link 2, joint 2, link 1, two-point
+        contact, or none), or continue the sliding branch from the stuck state.
     eq5 : {'derived', 'printed'}
         Joint-2 torque of the sliding tip as derived here (``q2 - alpha``) or as printed in the
         paper's eq. 5 (``q2 + alpha``).
