@@ -59,6 +59,9 @@ __all__ = [
     "MIN_STUCK",
     "STICK_EPS",
     "KEEP_TOL",
+    "PART_HOLD",
+    "Parting",
+    "parting",
     "cache_path",
     "set_size",
     "contact_kind",
@@ -433,9 +436,7 @@ def stuck_friction_use(s: Mapping[str, np.ndarray], index: Sequence[int]) -> np.
 REASONS = {
     "breakaway": "the engine ends as grasplib with breakaway='continue'",
     "tip slipped": "grasplib's tip sticks; the engine's tip moved on the object",
-    "range edge": "at the edge of grasplib's success: a neighbouring offset ends the "
-                  "engine's way in grasplib",
-    "other": "none of the above",
+    "other": "neither: where the traces part tells (parting)",
 }
 
 
@@ -464,9 +465,7 @@ def disagreements(s: Mapping[str, np.ndarray], engine: str) -> list[Disagreement
       ``Options(breakaway='continue')``;
     * ``'tip slipped'``: grasplib's tip starts stuck and the engine's has moved at least
       :data:`KEEP_TOL` on the object by half grasplib's stuck travel;
-    * ``'range edge'``: an offset next to it (same design cell, one set step away) has the
-      engine's verdict in grasplib: the two disagree on where the grasp range ends;
-    * ``'other'``.
+    * ``'other'``: the traces of the grasp say more (:func:`parting`).
     """
     ok_g = np.asarray(s["grasplib_success"]).astype(bool)
     ok_c = np.asarray(s["grasplib_continue_success"]).astype(bool)
@@ -477,18 +476,12 @@ def disagreements(s: Mapping[str, np.ndarray], engine: str) -> list[Disagreement
     x = np.asarray(s["x_c"], dtype=float)
     kind = contact_kind(s)
     moved = np.asarray(s[f"{engine}_tip_moved_half"], dtype=float)
-    steps = np.diff(np.unique(x))
-    dx = float(steps.min()) if steps.size else 0.0
     out = []
     for i in np.flatnonzero(ok_e != ok_g):
-        same = (design == design[i]) & (k == k[i]) & (r == r[i])
-        near = same & (np.abs(x - x[i]) < 1.5 * dx) & (np.arange(x.size) != i)
         if ok_e[i] == ok_c[i]:
             reason = "breakaway"
         elif kind[i] == "tip_stick" and np.isfinite(moved[i]) and moved[i] >= KEEP_TOL:
             reason = "tip slipped"
-        elif np.any(near & (ok_g == ok_e[i])):
-            reason = "range edge"
         else:
             reason = "other"
         out.append(Disagreement(
@@ -497,6 +490,93 @@ def disagreements(s: Mapping[str, np.ndarray], engine: str) -> list[Disagreement
             _outcome_label(s[f"{engine}_outcome"][i]),
             _outcome_label(s["grasplib_continue_outcome"][i]), reason))
     return out
+
+
+#: Travel (``l``) over which two traces must stay in different contact cases to count as
+#: parted (an engine's reading of a case flickers over a row or two where it changes).
+PART_HOLD = 0.01
+
+
+@dataclass
+class Parting:
+    """Where the traces of one grasp part (:func:`parting`).
+
+    ``y`` is the travel (``l``) at which the first engine's contact case leaves grasplib's for
+    good (for at least :data:`PART_HOLD`), or grasplib's decision where none does before it
+    (``parted`` False); ``states`` each model's ``(case, theta1, theta2)`` there (degrees),
+    ``ends`` its ``(outcome, y_end)``.
+    """
+
+    y: float
+    parted: bool
+    states: dict[str, tuple[str, float, float]]
+    ends: dict[str, tuple[str, float]]
+
+
+def _case_at(history, y: np.ndarray) -> np.ndarray:
+    """A trace's contact case at the travels ``y``: that of its last row at or before each
+    (``'none'`` before its first row, ``'end'`` after its last)."""
+    hy, case = np.asarray(history.y, float), np.asarray(history.case).astype(str)
+    if not hy.size:
+        return np.full(y.shape, "none")
+    i = np.searchsorted(hy, y, side="right") - 1
+    out = np.where(i >= 0, case[np.clip(i, 0, None)], "none")
+    return np.where(y > hy[-1] + 1e-9, "end", out)
+
+
+def _first_lasting(y: np.ndarray, differ: np.ndarray, hold: float) -> float:
+    """The first travel from which ``differ`` holds over at least ``hold`` (or to the end)."""
+    start = None
+    for j in range(y.size):
+        if differ[j] and start is None:
+            start = j
+        elif not differ[j] and start is not None:
+            if y[j] - y[start] >= hold:
+                return float(y[start])
+            start = None
+    return float(y[start]) if start is not None else math.inf
+
+
+def parting(grasps: Mapping[str, object], hold: float = PART_HOLD) -> Parting:
+    """Where grasplib's trace of a grasp and the engines' part.
+
+    Parameters
+    ----------
+    grasps : mapping
+        ``{'grasplib': Grasp, engine: EngineGrasp, ...}`` for one grasp (each with a
+        ``history`` whose cases are grasplib's labels, ``outcome`` and ``y_end``).
+    hold : float
+        Travel (``l``) over which the cases must differ.
+
+    Returns
+    -------
+    Parting
+        The first travel at which an engine's case differs from grasplib's for ``hold``
+        (up to grasplib's decision), with every model's state there and its end.
+    """
+    g = grasps["grasplib"].history
+    y_end = float(grasps["grasplib"].y_end)
+    y_part = math.inf
+    for name, run in grasps.items():
+        if name == "grasplib" or not len(run.history.y):
+            continue
+        hy = np.asarray(run.history.y, float)
+        keep = hy <= y_end
+        differ = np.asarray(run.history.case).astype(str)[keep] != _case_at(g, hy[keep])
+        y_part = min(y_part, _first_lasting(hy[keep], differ, hold))
+    parted = math.isfinite(y_part)
+    y_at = y_part if parted else y_end
+    states = {}
+    for name, run in grasps.items():
+        h = run.history
+        hy = np.asarray(h.y, float)
+        if not hy.size:
+            states[name] = ("none", math.nan, math.nan)
+            continue
+        j = max(int(np.searchsorted(hy, y_at + 1e-9, side="right")) - 1, 0)
+        states[name] = (str(h.case[j]), float(h.theta1[j]), float(h.theta2[j]))
+    ends = {name: (str(run.outcome), float(run.y_end)) for name, run in grasps.items()}
+    return Parting(float(y_at), parted, states, ends)
 
 
 # --------------------------------------------------------------------------- examples
