@@ -493,8 +493,9 @@ def disagreements(s: Mapping[str, np.ndarray], engine: str) -> list[Disagreement
 
 
 #: Travel (``l``) over which two traces must stay in different contact cases to count as
-#: parted (an engine's reading of a case flickers over a row or two where it changes).
-PART_HOLD = 0.01
+#: parted (an engine's reading of a case flickers over a row or two where it changes; a
+#: difference that lasts to grasplib's decision counts however short).
+PART_HOLD = 0.005
 
 
 @dataclass
@@ -504,13 +505,15 @@ class Parting:
     ``y`` is the travel (``l``) at which the first engine's contact case leaves grasplib's for
     good (for at least :data:`PART_HOLD`), or grasplib's decision where none does before it
     (``parted`` False); ``states`` each model's ``(case, theta1, theta2)`` there (degrees),
-    ``ends`` its ``(outcome, y_end)``.
+    ``ends`` its ``(outcome, y_end)``; ``apart`` each engine's largest difference from
+    grasplib in either joint angle up to ``y`` (degrees).
     """
 
     y: float
     parted: bool
     states: dict[str, tuple[str, float, float]]
     ends: dict[str, tuple[str, float]]
+    apart: dict[str, float]
 
 
 def _case_at(history, y: np.ndarray) -> np.ndarray:
@@ -576,7 +579,16 @@ def parting(grasps: Mapping[str, object], hold: float = PART_HOLD) -> Parting:
         j = max(int(np.searchsorted(hy, y_at + 1e-9, side="right")) - 1, 0)
         states[name] = (str(h.case[j]), float(h.theta1[j]), float(h.theta2[j]))
     ends = {name: (str(run.outcome), float(run.y_end)) for name, run in grasps.items()}
-    return Parting(float(y_at), parted, states, ends)
+    apart = {}
+    for name, run in grasps.items():
+        hy = np.asarray(run.history.y, float)
+        m = hy <= y_at
+        if name == "grasplib" or not m.any() or not len(g.y):
+            continue
+        apart[name] = float(max(np.max(np.abs(np.asarray(run.history.theta1)[m] - np.interp(
+            hy[m], g.y, g.theta1))), np.max(np.abs(np.asarray(run.history.theta2)[m]
+                                                   - np.interp(hy[m], g.y, g.theta2)))))
+    return Parting(float(y_at), parted, states, ends, apart)
 
 
 # --------------------------------------------------------------------------- examples

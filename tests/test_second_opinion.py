@@ -173,10 +173,9 @@ def test_stuck_tips(small):
 
 def test_disagreements(small):
     mj = {d.index: d.reason for d in so.disagreements(small, "mujoco")}
-    # 1: at the edge? its neighbours 0 and 2 succeed in grasplib, as MuJoCo does not: 'other'
-    # 3: grasplib fails, MuJoCo succeeds, neighbour 2 succeeds in grasplib: 'range edge'
+    # 1 and 3: neither the 'continue' reading nor a slipped tip: 'other' (their traces tell)
     # 4: MuJoCo ends as 'continue': 'breakaway'; 5: the tip moved 0.02 l: 'tip slipped'
-    assert mj == {1: "other", 3: "range edge", 4: "breakaway", 5: "tip slipped"}
+    assert mj == {1: "other", 3: "other", 4: "breakaway", 5: "tip slipped"}
     d = next(d for d in so.disagreements(small, "mujoco") if d.index == 5)
     assert (d.grasplib, d.engine_outcome, d.kind) == ("deflection_limit", "enveloping",
                                                       "tip_stick")
@@ -317,3 +316,28 @@ def test_convergence_table_and_load(tmp_path):
     assert row.max_tip_moved == pytest.approx(0.003)
     assert row.kept_changed == 1  # 0.001 (kept) -> 0.004 (let go)
     assert row.cpu_ratio == pytest.approx(2.0)
+
+
+def _trace(y, case, theta1, theta2, outcome):
+    from types import SimpleNamespace
+
+    h = SimpleNamespace(y=np.asarray(y, float), case=np.asarray(case),
+                        theta1=np.asarray(theta1, float), theta2=np.asarray(theta2, float))
+    return SimpleNamespace(history=h, outcome=outcome, y_end=float(h.y[-1]))
+
+
+def test_parting():
+    y = np.arange(0.0, 0.1, 0.002)
+    g = _trace(y, np.where(y < 0.05, "link2", "link1"), -10 * y, 0 * y, "link1_wrap_failed")
+    # the engine reads joint 2 from 0.05 to 0.06 and its angles are 0.01 deg off
+    e = _trace(y, np.select([y < 0.05, y < 0.06], ["link2", "joint2"], "link1"),
+               -10 * y + 0.01, 0 * y, "link1_wrap")
+    flicker = _trace(y, np.where(np.isclose(y, 0.02), "joint2", g.history.case), -10 * y,
+                     0 * y, "link1_wrap_failed")
+    p = so.parting({"grasplib": g, "pymunk": e, "mujoco": flicker})
+    assert p.parted and p.y == pytest.approx(0.05)  # the one-row flicker does not count
+    assert p.states["grasplib"][0] == "link1" and p.states["pymunk"][0] == "joint2"
+    assert p.ends["pymunk"] == ("link1_wrap", pytest.approx(0.098))
+    assert p.apart["pymunk"] == pytest.approx(0.01) and p.apart["mujoco"] == 0.0
+    same = so.parting({"grasplib": g, "mujoco": flicker})
+    assert not same.parted and same.y == pytest.approx(g.y_end)
