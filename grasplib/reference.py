@@ -923,6 +923,16 @@ class _Grasp:
         c = self.c
         if not contact_start:
             decision = self._stick_slip(sol)
+            if decision == "slip" and self.y - sol.y_stuck <= self.dy * (1.0 + 1e-9):
+                # a tip that slips at its first step has stored (next to) no energy: it
+                # slides from the start, on the sliding state found from the finger at rest
+                sigma = 1.0 if sol.ft > 0.0 else -1.0
+                cand = _try_tk([0.0, 0.0, sol.alpha, 1e-3], self.c, self.r, self.phi1,
+                               self.phi2, self.k1, self.mu, sigma)
+                if _tk_valid(cand, self.phi1, self.phi2):
+                    self._enter(cand)
+                    self._events_TK(cand, False)
+                    return
             if decision == "slip":
                 self._release(sol)
                 return
