@@ -188,3 +188,41 @@ def test_free_flight_meets_the_part_in_its_way(part):
         assert np.degrees(abs(qa - q1)) < 1e-6 and np.degrees(abs(qb - q2)) < 1e-6
     if expected == ContactKind.LINK2:
         assert foot == pytest.approx(0.5, abs=1e-6)
+
+
+# -- the slide, by what ends it: the tip on a circle through it at contact angle alpha, the
+# finger deflected by (theta1, theta2), found by sampling such poses
+
+SLIDES = {  # what ends it: (phi1, phi2, theta1, theta2 (deg), k1/k2, r, alpha, direction)
+    "a sliding equilibrium": ((57.327, 24.281, -38.361, 0.992), 4.2319, 0.9171, 0.335006, -1.0),
+    "the finger leaving the object": ((11.185, 60.356, -14.112, 36.923), 0.5853, 0.9973,
+                                      1.510589, 1.0),
+    "link 2 tangent at the tip": ((64.73, 1.439, -9.682, 30.766), 7.2145, 0.1128, 1.07228,
+                                  1.0),
+    "the deflection limit": ((6.539, 1.61, -16.801, 11.467), 8.9344, 0.1521, -0.150518, 1.0),
+    "the finger straight at its reach": ((57.327, 24.281, -38.361, 0.992), 4.2319, 0.9171,
+                                         0.335006, 1.0),
+}
+SLIDE_KINDS = dict(zip(SLIDES, (0, 5, 2, 4, 6), strict=True))
+
+
+@pytest.mark.parametrize("end", list(SLIDES))
+def test_slide_ends(end):
+    from grasplib.simulate import _config
+
+    (phi1, phi2, th1, th2), k1, r, alpha, sig = SLIDES[end]
+    q1 = np.radians(phi1 + th1)
+    q2 = q1 + np.radians(phi2 + th2)
+    tip = _unit(q1) + _unit(q2)
+    c = tip - r * np.array([np.sin(alpha), -np.cos(alpha)])
+    p = np.zeros(len(PARAM_ROWS))
+    p[:10] = np.radians(phi1), np.radians(phi2), k1, 1.0, MU, r, c[0], 1.0, c[1], 1.0
+    p[10:] = 0.0, r, r, 0.0
+    kind, qa, qb, a, lam = travel._release_slide(p, _config(Options()), 0.0, alpha, sig)
+    assert kind == SLIDE_KINDS[end]
+    if kind in (0, 5):  # a located stop or departure: the tip still on the circle
+        t = _unit(qa) + _unit(qb)
+        assert np.hypot(*(t - c)) == pytest.approx(r, abs=1e-9)
+        assert sig * (a - alpha) >= 0.0  # (here both at once, at alpha)
+    if kind == 0:  # the slide stops where a pushing normal force balances the springs
+        assert lam > 0.0
