@@ -593,6 +593,24 @@ def _branch_end(p, cfg, S, N, A, W, H):
         N[_OUTCOME] = _SOLVER_FAILURE
 
 
+@jit_inline
+def _tip_path_end(sh, a, q1, q2, xc, cy, l, face):
+    """What ends a tip's path along the object at parameter ``a`` (link angles ``q1, q2``),
+    in this order: 1 link 1 touching the object (two-point contact), 2 link 2 tangent at the
+    tip, 3 the tip sliding off, 4 the deflection limit; -1 none (the scans of a slip and of a
+    release)."""
+    rel = wrap(q2 - normal_of(sh, a))
+    if link1_margin(q1, xc, cy, sh, l) < 0.0:
+        return 1
+    if np.sin(rel) < 0.0:
+        return 2
+    if np.cos(rel) < 0.0:
+        return 3
+    if at_limit(q1, q2, face):
+        return 4
+    return -1
+
+
 @jit
 def _scan_tip_slip(p, cfg, y, a0, sig):
     """Slip of a sliding tip along the fixed object from contact parameter ``a0`` in its
@@ -612,19 +630,12 @@ def _scan_tip_slip(p, cfg, y, a0, sig):
         a = a0 + sig * _SLIP_SAMPLES[j]
         q1, q2, th1, th2, rho, a1, a2, res = tip_slide_state(p, y, a, sig, derived)
         fn = -(k1 * th1 * rho * a1 + k2 * th2 * l * a2) / ((rho * a1) ** 2 + (l * a2) ** 2)
-        rel = wrap(q2 - normal_of(sh, a))
         kind = -1
         if _sign(res) == -s0 and fn > 0.0:
             kind = 0
-        elif link1_margin(q1, xc, cy, sh, l) < 0.0:
-            kind = 1
-        elif np.sin(rel) < 0.0:
-            kind = 2
-        elif np.cos(rel) < 0.0:
-            kind = 3
-        elif at_limit(q1, q2, face):
-            kind = 4
-        elif math.isnan(res):
+        else:
+            kind = _tip_path_end(sh, a, q1, q2, xc, cy, l, face)
+        if kind < 0 and math.isnan(res):
             kind = 5
         if kind >= 0:
             return kind, q1, q2, a, fn
@@ -832,16 +843,7 @@ def _release_slide(p, cfg, y, a0, sig):
             lam = _release_drive(p, sh, a, sig, q1, q2)[0]
             return (0 if stop == 1 else 5), q1, q2, a, lam
         q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
-        rel = wrap(q2 - normal_of(sh, a))
-        kind = -1
-        if link1_margin(q1, xc, cy, sh, l) < 0.0:
-            kind = 1
-        elif np.sin(rel) < 0.0:
-            kind = 2
-        elif np.cos(rel) < 0.0:
-            kind = 3
-        elif at_limit(q1, q2, face):
-            kind = 4
+        kind = _tip_path_end(sh, a, q1, q2, xc, cy, l, face)
         if kind >= 0:
             return kind, q1, q2, a, _NAN
         a_prev = a
