@@ -847,12 +847,12 @@ def set_provenance(engines: tuple[str, ...] = ENGINES,
     from dataclasses import asdict
 
     from . import __version__
-    from .sweep import source_hash
+    from .sweep import _fingerprint
 
     settings = settings or DEFAULTS
     return {
         "format": SET_FORMAT, "engines_sha256": _file_digest(__file__),
-        "solver_sha256": source_hash(), "grasplib": __version__, "numpy": np.__version__,
+        "solver_fingerprint": _fingerprint(), "grasplib": __version__, "numpy": np.__version__,
         "python": platform.python_version(), "versions": versions(),
         "engines": list(engines), "settings": {e: asdict(settings[e]) for e in engines},
         "options": asdict(Options()),
@@ -970,8 +970,12 @@ def load_set(path) -> tuple[dict[str, np.ndarray], dict]:
     with np.load(path, allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files if k != "meta"}
         meta = json.loads(str(z["meta"]))
+    from .sweep import fingerprint_differences
+
     now = set_provenance(tuple(meta.get("engines", ENGINES)))
-    meta["stale"] = [k for k in now if meta.get(k) != now[k]]
+    meta["stale"] = [k for k in now if k != "solver_fingerprint" and meta.get(k) != now[k]]
+    if fingerprint_differences(meta.get("solver_fingerprint"), now["solver_fingerprint"]):
+        meta["stale"].append("solver_fingerprint")
     return arrays, meta
 
 

@@ -59,7 +59,7 @@ __all__ = [
     "save_sweep",
     "read_sweep",
     "default_path",
-    "source_hash",
+    "fingerprint_differences",
     "SWEEP_KINDS",
 ]
 
@@ -267,9 +267,6 @@ DATA_DIR = _PACKAGE_DIR.parent / "data"
 CHUNK_GRASPS = 65_000
 #: Caches shipped inside an installed package (``grasplib/data/`` in the wheel; read only).
 SHIPPED_DATA_DIR = _PACKAGE_DIR / "data"
-_SOURCE_FILES = ("_checks.py", "codes.py", "geometry.py", "shapes.py", "simulate.py", "_jit.py",
-                 "engine/__init__.py", "engine/objects.py", "engine/approach.py",
-                 "engine/finger.py", "engine/cases.py", "engine/travel.py")
 _CODE_FILL = -1
 _PER_X = ("outcome", "first_contact", "max_force", "max_force_free")
 _PER_CONFIG = ("x_c_max", "mean_force", "mean_force_free", "n_success", "n_solver_failures",
@@ -538,18 +535,20 @@ def _empty_chunk(shape: tuple[int, ...], n_x: int) -> dict[str, np.ndarray]:
 
 # -- metadata and hashing ------------------------------------------------------------------------
 
-def source_hash() -> str:
-    """SHA-256 of the solver sources (:data:`_SOURCE_FILES`: validation, codes, shapes,
-    simulate, the compile options and the compiled engine) and of every function of this
-    module that shapes the cached numbers (:data:`_HASHED_FUNCTIONS`): any change to them
-    makes cached sweeps stale."""
-    h = hashlib.sha256()
-    here = _PACKAGE_DIR
-    for name in _SOURCE_FILES:
-        h.update(name.encode() + b"\0" + (here / name).read_bytes() + b"\0")
-    for func in _HASHED_FUNCTIONS:
-        h.update(inspect.getsource(func).encode())
-    return h.hexdigest()
+def _fingerprint() -> dict:
+    """The solver's fingerprint (:func:`grasplib.fingerprint.fingerprint`): what a cache's
+    numbers depend on, as results (a cache is stale when it differs, not when a file does)."""
+    from .fingerprint import fingerprint
+
+    return fingerprint()
+
+
+def fingerprint_differences(stored, fresh) -> list[str]:
+    """The entries in which a cache's recorded fingerprint differs from a fresh one
+    (:func:`grasplib.fingerprint.differences`, prefixed ``fingerprint.``)."""
+    from .fingerprint import differences
+
+    return differences(stored, fresh, "fingerprint.")
 
 
 def _package_version() -> str:
@@ -563,9 +562,11 @@ def _floats(values) -> list[float]:
 
 
 def _inputs(kind: str, grid: dict[str, list[float]], mu: float, dx: float,
-            options: Options) -> dict:
-    """Everything the numbers of a sweep depend on (JSON-ready; compared to detect staleness)."""
-    return {
+            options: Options, fingerprint: bool = True) -> dict:
+    """Everything the numbers of a sweep depend on (JSON-ready; compared to detect staleness):
+    the grid, ``mu``, ``dx``, the options and, with ``fingerprint``, the solver's
+    fingerprint (left out of the fingerprint's own sweeps)."""
+    out = {
         "format": FORMAT_VERSION,
         "kind": kind,
         "grid": grid,
@@ -573,8 +574,10 @@ def _inputs(kind: str, grid: dict[str, list[float]], mu: float, dx: float,
         "dx": float(dx),
         "options": asdict(options),
         "version": _package_version(),
-        "source_sha256": source_hash(),
     }
+    if fingerprint:
+        out["fingerprint"] = _fingerprint()
+    return out
 
 
 def _digest(obj) -> str:
@@ -582,12 +585,15 @@ def _digest(obj) -> str:
 
 
 def _differences(found: dict, expected: dict) -> list[str]:
-    """Names of the input entries that differ (``grid.phi1``, ``mu``, ``source_sha256`` ...)."""
+    """Names of the input entries that differ (``grid.phi1``, ``mu``,
+    ``fingerprint.grasps.y_end[3]`` ...; the fingerprint's floats within its tolerance)."""
     keys = sorted(set(found) | set(expected))
     out = []
     for k in keys:
         a, b = found.get(k), expected.get(k)
-        if isinstance(a, dict) and isinstance(b, dict):
+        if k == "fingerprint" and isinstance(b, dict):
+            out += fingerprint_differences(a, b)
+        elif isinstance(a, dict) and isinstance(b, dict):
             out += [f"{k}.{d}" for d in _differences(a, b)]
         elif a != b:
             out.append(k)
@@ -1026,8 +1032,9 @@ def _geometry(kind: str, phi1: np.ndarray, second: np.ndarray) -> dict[str, np.n
 def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: Options | None,
            executor: Executor | None, jobs: int | None, progress: bool,
            out: str | os.PathLike | None, chunk_grasps: int = CHUNK_GRASPS,
-           shape: ShapeFamily | None = None) -> Sweep:
-    """Shared body of :func:`sweep_length` and :func:`sweep_width`."""
+           shape: ShapeFamily | None = None, fingerprint: bool = True) -> Sweep:
+    """Shared body of :func:`sweep_length` and :func:`sweep_width` (``fingerprint`` False:
+    its inputs leave out the solver's fingerprint, for the fingerprint's own sweeps)."""
     check_choice("kind", kind, SWEEP_KINDS)
     check_instance("shape", shape, ShapeFamily, allow_none=True)
     chunk_grasps = check_int("chunk_grasps", chunk_grasps, 1, MAX_GRASPS)
@@ -1051,7 +1058,8 @@ def _sweep(kind: str, phi1, second, k_ratio, r, mu: float, dx: float, options: O
     check_count("the number of configurations", n_cells, _MAX_CELLS, "use a coarser grid")
     check_count("the number of (phi1, second) cells", axes["phi1"].size
                 * axes[second_name].size, _MAX_CELLS // 10, "use a coarser grid")
-    inputs = _inputs(kind, {k: v.tolist() for k, v in axes.items()}, mu, dx, options)
+    inputs = _inputs(kind, {k: v.tolist() for k, v in axes.items()}, mu, dx, options,
+                     fingerprint)
     if shape is not None:  # circles keep their inputs as they were
         inputs["shape"] = shape.spec()
     geo = _geometry(kind, axes["phi1"], axes[second_name])
@@ -1325,20 +1333,3 @@ def _expected_inputs(name: str, func, params: dict) -> dict:
     return json.loads(json.dumps(inputs))
 
 
-#: Functions and classes of this module whose source shapes the cached numbers: their text
-#: goes into :func:`source_hash` (bound here, so monkeypatching them in tests is harmless).
-_HASHED_FUNCTIONS = (range_measures, _finger, _unit, _n_positions, _Chunk, _simulate_chunk,
-                     _empty_chunk, _floats, _assemble, _geometry, _sweep)
-#: The rest of the module (it reads, writes, checks, reports or schedules; never computes a
-#: cached number). tests/test_hardening.py checks that every definition is in one of the two.
-_NOT_HASHED = ("grasp_range", "batch_ranges", "GraspRange", "Sweep", "StaleSweepError",
-               "CorruptSweepError", "SweepCacheWarning", "SweepWriteWarning",
-               "_n_estimate", "source_hash",
-               "_package_version", "_inputs", "_digest", "_differences", "user_cache_dir",
-               "_in_checkout", "default_path", "cache_paths", "_partial_dir", "_atomic_savez",
-               "_data_digest", "save_sweep", "_Bad", "_load_npz", "_parse_meta",
-               "_expected_layout", "_check_layout", "_check_values", "_validate", "_fix_hint",
-               "read_sweep", "_Progress", "_watch_parent", "_is_alive", "_worker_init",
-               "_read_chunk", "_run_chunks", "_chunk_file", "_executor_name", "_count_grasps",
-               "_phi1_blocks", "_shape_family",
-               "load_sweep", "stale_inputs", "_expected_inputs", "sweep_length", "sweep_width")

@@ -7,8 +7,6 @@ generator (no extra test dependency).
 
 from __future__ import annotations
 
-import ast
-import inspect
 import json
 import math
 import os
@@ -425,7 +423,7 @@ def test_unwritable_cache_still_returns_the_result(tmp_path: Path, cache: Path, 
         s = sweep_length(**TINY, jobs=1, progress=False, out=blocker / "x.npz")
     np.testing.assert_array_equal(s["x_c_max"], tiny["x_c_max"])
     # a stale cache whose rewrite fails (as for a read-only data/ folder)
-    monkeypatch.setattr(sw, "source_hash", lambda: "0" * 64)
+    monkeypatch.setattr(sw, "_fingerprint", lambda: {"planted": [0.0]})
 
     def denied(path, arrays):
         raise PermissionError(13, "Permission denied", str(path))
@@ -434,29 +432,7 @@ def test_unwritable_cache_still_returns_the_result(tmp_path: Path, cache: Path, 
     with pytest.warns(SweepCacheWarning, match="cannot write"):
         s = load_sweep("length", path=cache, jobs=1, progress=False, **TINY)
     np.testing.assert_array_equal(s["x_c_max"], tiny["x_c_max"])
-    assert s.meta["inputs"]["source_sha256"] == "0" * 64
-
-
-@pytest.mark.parametrize("name", ["_assemble", "_geometry", "_sweep", "_simulate_chunk",
-                                  "range_measures", "_empty_chunk"])
-def test_source_hash_covers_functions_that_shape_the_numbers(name, monkeypatch) -> None:
-    before = sw.source_hash()
-    target = getattr(sw, name)
-    real = inspect.getsource
-
-    def edited(obj):  # as if the body of `name` were changed (e.g. mean force doubled)
-        return real(obj) + ("\n# edited" if obj is target else "")
-
-    monkeypatch.setattr(inspect, "getsource", edited)
-    assert sw.source_hash() != before
-
-
-def test_every_sweep_definition_is_classified_for_the_hash() -> None:
-    tree = ast.parse((ROOT / "grasplib" / "sweep.py").read_text())
-    defined = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
-    hashed = {f.__name__ for f in sw._HASHED_FUNCTIONS}
-    assert not hashed & set(sw._NOT_HASHED)
-    assert defined == hashed | set(sw._NOT_HASHED), defined ^ (hashed | set(sw._NOT_HASHED))
+    assert s.meta["inputs"]["fingerprint"] == {"planted": [0.0]}
 
 
 # -- killed runs ----------------------------------------------------------------------------

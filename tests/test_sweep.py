@@ -126,14 +126,18 @@ def test_stale_cache_is_detected(tmp_path: Path, length_sweep: sw.Sweep, monkeyp
         load_sweep("length", path=path, recompute=False, **{**LENGTH, "phi1": (25.0,)})
     with pytest.raises(StaleSweepError, match="does not exist"):
         load_sweep("length", path=tmp_path / "missing.npz", recompute=False, **LENGTH)
-    monkeypatch.setattr(sw, "source_hash", lambda: "0" * 64)
-    with pytest.raises(StaleSweepError, match="source_sha256"):
+    # another solver: its fingerprint differs (grasplib.fingerprint; planted edits of the
+    # sources themselves are in tests/test_fingerprint.py)
+    planted = sw._fingerprint()
+    planted["grasps"]["y_end"][0] += 1e-3
+    monkeypatch.setattr(sw, "_fingerprint", lambda: planted)
+    with pytest.raises(StaleSweepError, match=r"fingerprint\.grasps\.y_end\[0\]"):
         load_sweep("length", path=path, recompute=False, **LENGTH)
     # recompute=True: a stale cache is recomputed, saved, and then fresh
     small = {**LENGTH, "phi1": (60.0,), "k_ratio": (10.0,)}
     fresh = load_sweep("length", path=path, jobs=1, progress=False, **small)
     assert "recomputing" in capsys.readouterr().err
-    assert fresh.meta["inputs"]["source_sha256"] == "0" * 64
+    assert fresh.meta["inputs"]["fingerprint"] == planted
     _assert_same(load_sweep("length", path=path, recompute=False, **small), fresh)
     np.testing.assert_array_equal(fresh["x_c_max"][0, 0, 0],
                                   length_sweep.sel(k_ratio=10.0, phi1=60.0)["x_c_max"][0])
