@@ -101,7 +101,7 @@ __all__ = ["ENGINES", "Settings", "PYMUNK", "MUJOCO", "DEFAULTS", "EngineGrasp",
            "run_pymunk", "run_mujoco", "read_case", "versions", "SET_FIELDS", "designed_set",
            "panel_optima", "set_provenance", "run_set", "load_set", "default_set_path",
            "VARIANTS", "CHEAPER", "variant", "convergence_subset", "convergence",
-           "save_convergence"]
+           "save_convergence", "ENGINE_PROBES", "ENGINE_PROBE_TRAVEL", "engine_fingerprint"]
 
 #: The engines, by name.
 ENGINES = ("pymunk", "mujoco")
@@ -831,16 +831,41 @@ def _set_task(task: tuple) -> tuple[int, str, dict]:
     return i, engine, _grasp_row(e, stuck=_stuck_y(g))
 
 
-def _file_digest(path) -> str:
-    import hashlib
-    from pathlib import Path
+#: The engines' probes, ``(phi1, phi2, k1/k2, r, x_c)``: a link-2 contact and a stuck tip,
+#: each run in each engine for :data:`ENGINE_PROBE_TRAVEL` of travel. Their results key the
+#: designed set by what its engine columns depend on (the adapters, the engines, the rules
+#: they call), not by the text of this module.
+ENGINE_PROBES = ((25.0, 45.0, 0.1, 0.5, 0.6), (40.0, 45.0, 0.1, 0.5, 0.6))
+ENGINE_PROBE_TRAVEL = 0.05
 
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+def engine_fingerprint(engines: tuple[str, ...] = ENGINES,
+                       settings: dict[str, Settings] | None = None) -> dict:
+    """The probes' results in each engine (JSON-ready; compared by
+    :func:`grasplib.fingerprint.differences`): outcome, travel, peak force, final
+    deflections and number of recorded rows. About a second of CPU per engine."""
+    from dataclasses import replace
+
+    out = {}
+    for e in engines:
+        s = replace((settings or DEFAULTS).get(e, DEFAULTS[e]), max_travel=ENGINE_PROBE_TRAVEL)
+        rows: dict[str, list] = {k: [] for k in ("outcome", "y_end", "max_force", "theta1",
+                                                 "theta2", "n_rows")}
+        for p1, p2, k, r, x_c in ENGINE_PROBES:
+            g = run(e, Finger(p1, p2, k), r, x_c, settings=s)
+            rows["outcome"].append(g.outcome)
+            for name in ("y_end", "max_force", "theta1", "theta2"):
+                v = float(getattr(g, name))
+                rows[name].append(None if math.isnan(v) else v)
+            rows["n_rows"].append(float(len(g.history.y)))
+        out[e] = rows
+    return out
 
 
 def set_provenance(engines: tuple[str, ...] = ENGINES,
                    settings: dict[str, Settings] | None = None) -> dict:
-    """What a set file's numbers depend on: this module's and the solver's source hashes, the
+    """What a set file's numbers depend on: the engines' and the solver's fingerprints
+    (:func:`engine_fingerprint`, :mod:`grasplib.fingerprint`: results, not source text), the
     versions of the engines, grasplib, numpy and Python, each engine's settings, the options
     and the set's definition (JSON-ready)."""
     import platform
@@ -851,7 +876,7 @@ def set_provenance(engines: tuple[str, ...] = ENGINES,
 
     settings = settings or DEFAULTS
     return {
-        "format": SET_FORMAT, "engines_sha256": _file_digest(__file__),
+        "format": SET_FORMAT, "engines_fingerprint": engine_fingerprint(engines, settings),
         "solver_fingerprint": _fingerprint(), "grasplib": __version__, "numpy": np.__version__,
         "python": platform.python_version(), "versions": versions(),
         "engines": list(engines), "settings": {e: asdict(settings[e]) for e in engines},
@@ -964,7 +989,7 @@ def _asdict(s: Settings) -> dict:
 
 def load_set(path) -> tuple[dict[str, np.ndarray], dict]:
     """A set file's arrays and its provenance; ``meta['stale']`` lists what differs from the
-    current provenance (``engines_sha256``, ``versions``, ...; empty: current)."""
+    current provenance (``engines_fingerprint``, ``versions``, ...; empty: current)."""
     import json
 
     with np.load(path, allow_pickle=False) as z:
@@ -973,9 +998,9 @@ def load_set(path) -> tuple[dict[str, np.ndarray], dict]:
     from .sweep import fingerprint_differences
 
     now = set_provenance(tuple(meta.get("engines", ENGINES)))
-    meta["stale"] = [k for k in now if k != "solver_fingerprint" and meta.get(k) != now[k]]
-    if fingerprint_differences(meta.get("solver_fingerprint"), now["solver_fingerprint"]):
-        meta["stale"].append("solver_fingerprint")
+    keyed = ("solver_fingerprint", "engines_fingerprint")  # results, within a tolerance
+    meta["stale"] = [k for k in now if k not in keyed and meta.get(k) != now[k]]
+    meta["stale"] += [k for k in keyed if fingerprint_differences(meta.get(k), now[k])]
     return arrays, meta
 
 

@@ -1259,9 +1259,10 @@ def load_sweep(name: str, *, path: str | os.PathLike | None = None, recompute: b
         Cache file (only this one is looked at and written).
     recompute : bool
         If no file is usable -- missing, made with other inputs (grid, ``mu``, ``dx``,
-        options, grasplib version, source hash) or corrupt -- recompute the sweep (a note on
-        stderr, or a :class:`SweepCacheWarning` for a corrupt file, says why) and save it; if
-        the file cannot be written, the result is still returned, with a warning. If False,
+        options, grasplib version, the solver's fingerprint) or corrupt -- recompute the
+        sweep (a note on stderr, or a :class:`SweepCacheWarning` for a corrupt file, says
+        why) and save it; if the file cannot be written, the result is still returned, with
+        a warning. If False,
         raise :class:`StaleSweepError` (:class:`CorruptSweepError` for a corrupt file)
         instead, naming the file and the fix.
     executor, jobs, progress
@@ -1308,7 +1309,8 @@ def load_sweep(name: str, *, path: str | os.PathLike | None = None, recompute: b
 
 def stale_inputs(name: str, sweep: Sweep, **params) -> list[str]:
     """Which recorded inputs of ``sweep`` differ from those :func:`load_sweep` ``(name,
-    **params)`` expects (grid, ``mu``, ``dx``, options, grasplib version, source hash), as
+    **params)`` expects (grid, ``mu``, ``dx``, options, grasplib version, the solver's
+    fingerprint), as
     dotted names; empty if the sweep is current."""
     check_choice("name", name, SWEEP_KINDS)
     func = sweep_length if name == "length" else sweep_width

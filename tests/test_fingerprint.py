@@ -97,3 +97,19 @@ def test_differences_compares_within_the_tolerance():
     c = json.loads(json.dumps(a))
     c["grasps"]["y_end"].append(2.0)
     assert fp.differences(a, c) == ["grasps.y_end"]
+
+
+def test_the_engines_set_is_keyed_by_results(monkeypatch):
+    """The designed set is stale when an engine probe's result moves, not when a text does."""
+    pytest.importorskip("pymunk")
+    pytest.importorskip("mujoco")
+    from grasplib import engines as E
+
+    path = DATA_DIR / "engines_set.npz"
+    if not path.is_file():
+        pytest.skip("no designed set in data/")
+    assert E.load_set(path)[1]["stale"] == []
+    moved = E.engine_fingerprint()
+    moved["mujoco"]["theta1"][1] += 1e-3
+    monkeypatch.setattr(E, "engine_fingerprint", lambda *a, **k: moved)
+    assert E.load_set(path)[1]["stale"] == ["engines_fingerprint"]
