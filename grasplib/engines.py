@@ -93,6 +93,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import contact as C
+from ._checks import (
+    R_OVER_L_MAX,
+    check_choice,
+    check_instance,
+    check_int,
+    check_positive,
+    check_range,
+)
 from .codes import Case, ContactKind, Event, Outcome
 from .geometry import Finger, first_contact, series_stiffness
 from .simulate import SUCCESS_OUTCOMES, History, Options
@@ -101,7 +109,8 @@ __all__ = ["ENGINES", "Settings", "PYMUNK", "MUJOCO", "DEFAULTS", "EngineGrasp",
            "run_pymunk", "run_mujoco", "read_case", "versions", "SET_FIELDS", "designed_set",
            "panel_optima", "set_provenance", "run_set", "load_set", "default_set_path",
            "VARIANTS", "CHEAPER", "variant", "convergence_subset", "convergence",
-           "save_convergence", "ENGINE_PROBES", "ENGINE_PROBE_TRAVEL", "engine_fingerprint"]
+           "save_convergence", "read_npz_cache", "ENGINE_PROBES", "ENGINE_PROBE_TRAVEL",
+           "engine_fingerprint"]
 
 #: The engines, by name.
 ENGINES = ("pymunk", "mujoco")
@@ -181,15 +190,17 @@ class Settings:
     def __post_init__(self) -> None:
         for name in ("speed", "dt", "link_mass", "record_dy", "max_travel", "knife", "stick",
                      "lost_dy", "max_force", "solref", "impratio", "slop"):
-            v = getattr(self, name)
-            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a positive number, got {v!r}")
-        if self.ramp < 0 or self.damping_ratio < 0 or self.link_radius < 0:
-            raise ValueError("ramp, damping_ratio and link_radius must be >= 0")
-        if self.base not in ("slide", "mocap"):
-            raise ValueError(f"base must be 'slide' or 'mocap', got {self.base!r}")
+            object.__setattr__(self, name, check_positive(name, getattr(self, name)))
+        for name in ("ramp", "damping_ratio", "link_radius"):
+            object.__setattr__(self, name, check_positive(name, getattr(self, name),
+                                                          allow_zero=True))
+        object.__setattr__(self, "iterations", check_int("iterations", self.iterations, 1,
+                                                         100_000))
+        object.__setattr__(self, "noslip", check_int("noslip", self.noslip, 0, 100_000))
+        check_choice("base", self.base, ("slide", "mocap"))
         if self.speed * self.dt >= self.record_dy:
-            raise ValueError("one step must move the base less than record_dy")
+            raise ValueError(f"one step must move the base less than record_dy: speed * dt = "
+                             f"{self.speed * self.dt:g} >= record_dy = {self.record_dy:g}")
 
 
 #: pymunk's settings (see the module docstring and the tests for why).
@@ -547,15 +558,15 @@ def run(engine: str, finger: Finger, r: float, x_c: float,
     EngineGrasp
         Outcome, first contact, peak forces and the trace.
     """
-    if engine not in _MODELS:
-        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    if not isinstance(finger, Finger):
-        raise TypeError("finger must be a grasplib.Finger")
-    s = settings or DEFAULTS[engine]
-    opts = options or Options()
-    r, x_c = float(r), float(x_c)
-    if not (0.0 < r and x_c >= 0.0) or r <= s.link_radius:
-        raise ValueError("need r > link_radius and x_c >= 0")
+    check_choice("engine", engine, ENGINES)
+    check_instance("finger", finger, Finger)
+    s = check_instance("settings", settings, Settings, allow_none=True) or DEFAULTS[engine]
+    opts = check_instance("options", options, Options, allow_none=True) or Options()
+    r = check_positive("r (object radius, l)", r, hi=R_OVER_L_MAX)
+    x_c = check_range("x_c (l)", x_c, 0.0, R_OVER_L_MAX)
+    if r <= s.link_radius:
+        raise ValueError(f"r (object radius, l) must be larger than the links' radius "
+                         f"{s.link_radius:g}, got {r!r}")
     t0 = time.process_time()
     p1, p2 = math.radians(finger.phi1), math.radians(finger.phi2)
     y0, kind = first_contact(p1, p2, r, x_c)
@@ -987,14 +998,32 @@ def _asdict(s: Settings) -> dict:
     return asdict(s)
 
 
+def read_npz_cache(path, what: str, regenerate: str) -> tuple[dict[str, np.ndarray], dict]:
+    """The arrays of a cache written by :func:`numpy.savez` with a JSON ``meta`` entry, and
+    that ``meta``; a file that cannot be read raises ``ValueError`` naming it and the command
+    that makes it again (``what``: the cache's name in the message)."""
+    import json
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files if k != "meta"}
+            meta = json.loads(str(z["meta"]))
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        if isinstance(exc, FileNotFoundError):
+            raise
+        raise ValueError(f"{path} is not a readable {what} ({type(exc).__name__}: {exc}); "
+                         f"make it again with `{regenerate}`") from exc
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path} is not a readable {what} (its meta is not a JSON object); "
+                         f"make it again with `{regenerate}`")
+    return arrays, meta
+
+
 def load_set(path) -> tuple[dict[str, np.ndarray], dict]:
     """A set file's arrays and its provenance; ``meta['stale']`` lists what differs from the
     current provenance (``engines_fingerprint``, ``versions``, ...; empty: current)."""
-    import json
-
-    with np.load(path, allow_pickle=False) as z:
-        arrays = {k: z[k] for k in z.files if k != "meta"}
-        meta = json.loads(str(z["meta"]))
+    arrays, meta = read_npz_cache(path, "designed set", "python -m grasplib engines")
     from .sweep import fingerprint_differences
 
     now = set_provenance(tuple(meta.get("engines", ENGINES)))

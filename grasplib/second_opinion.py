@@ -37,7 +37,6 @@ What it computes:
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -778,19 +777,19 @@ def load_convergence(path) -> tuple[dict[tuple[str, str], dict[str, np.ndarray]]
     """A file of :func:`grasplib.engines.save_convergence`: ``{(engine, variant): {field:
     array over grasps}}`` (variants with spaces, as :data:`grasplib.engines.VARIANTS`; the
     grasps' ``design``, ``phi1``, ... under the key ``('grasps', '')``) and the provenance."""
-    with np.load(Path(path), allow_pickle=False) as z:
-        meta = json.loads(str(z["meta"]))
-        out: dict[tuple[str, str], dict[str, np.ndarray]] = {}
-        grasps = {}
-        for key in z.files:
-            if key == "meta":
-                continue
-            parts = key.split("__")
-            if len(parts) == 3:
-                e, v, f = parts
-                out.setdefault((e, v.replace("_", " ")), {})[f] = z[key]
-            else:
-                grasps[key] = z[key]
+    from .engines import read_npz_cache
+
+    arrays, meta = read_npz_cache(Path(path), "convergence check",
+                                  "python -m grasplib engines --convergence")
+    out: dict[tuple[str, str], dict[str, np.ndarray]] = {}
+    grasps = {}
+    for key, value in arrays.items():
+        parts = key.split("__")
+        if len(parts) == 3:
+            e, v, f = parts
+            out.setdefault((e, v.replace("_", " ")), {})[f] = value
+        else:
+            grasps[key] = value
     out["grasps", ""] = grasps
     return out, meta
 

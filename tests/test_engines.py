@@ -10,6 +10,7 @@ Skipped without the ``physics`` extra (the package-only test run installs no ext
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 from dataclasses import replace
@@ -28,6 +29,7 @@ from grasplib import (  # noqa: E402
 )
 from grasplib import contact as C  # noqa: E402
 from grasplib import engines as E  # noqa: E402
+from grasplib import second_opinion as so  # noqa: E402
 
 ENGINES = E.ENGINES
 ANGLE_TOL = 0.5    # degrees
@@ -246,3 +248,55 @@ def test_a_first_contact_on_link1_is_decided_by_the_wrap_test_even_when_flat(eng
     assert g.first_contact == "link1" and g.outcome == "link1_wrap"
     e = E.run(engine, f, 0.5, 0.3)
     assert (e.first_contact, e.outcome) == ("link1", "link1_wrap")
+
+
+# -- every entry checks its input (engines.run, Settings, the caches' readers) ---------------
+
+@pytest.mark.parametrize(("r", "x_c", "error", "match"), [
+    (1e9, 0.5, ValueError, r"r \(object radius, l\) must be a finite number in \(0, 1000\]"),
+    (math.inf, 0.5, ValueError, "r "), ("0.5", 0.5, TypeError, "r "), (0.5, -0.1, ValueError,
+                                                                       "x_c"),
+    (0.5, math.nan, ValueError, "x_c"), (0.0005, 0.5, ValueError, "links' radius"),
+])
+def test_run_checks_its_input(r, x_c, error, match):
+    with pytest.raises(error, match=match):
+        E.run("mujoco", Finger(25, 45, 0.1), r, x_c)
+
+
+def test_run_checks_its_arguments_types():
+    with pytest.raises(ValueError, match="engine"):
+        E.run("bullet", Finger(25, 45, 0.1), 0.5, 0.5)
+    with pytest.raises(TypeError, match="finger"):
+        E.run("pymunk", (25, 45, 0.1), 0.5, 0.5)
+    with pytest.raises(TypeError, match="settings"):
+        E.run("pymunk", Finger(25, 45, 0.1), 0.5, 0.5, settings={"dt": 1e-3})
+
+
+@pytest.mark.parametrize(("changes", "error", "match"), [
+    ({"iterations": 0}, ValueError, "iterations"), ({"iterations": 1.5}, TypeError, "iterations"),
+    ({"noslip": -1}, ValueError, "noslip"), ({"dt": "1e-3"}, TypeError, "dt"),
+    ({"speed": math.inf}, ValueError, "speed"), ({"ramp": -1.0}, ValueError, "ramp"),
+    ({"base": "free"}, ValueError, "base"), ({"speed": 10.0}, ValueError, "record_dy"),
+])
+def test_settings_check_every_field(changes, error, match):
+    with pytest.raises(error, match=match):
+        E.Settings(**changes)
+
+
+@pytest.mark.parametrize("damage", ["truncated", "garbage", "pickled", "no meta"])
+def test_an_unreadable_cache_names_the_file_and_the_fix(damage, tmp_path):
+    path = tmp_path / "engines_set.npz"
+    good = tmp_path / "good.npz"
+    np.savez(good, x=np.arange(3), meta=np.array('{"a": 1}'))
+    if damage == "truncated":
+        path.write_bytes(good.read_bytes()[:50])
+    elif damage == "garbage":
+        path.write_bytes(b"not a zip file at all" * 10)
+    elif damage == "pickled":
+        np.savez(path, x=np.array([{"a": 1}], dtype=object), meta=np.array("{}"))
+    else:
+        np.savez(path, x=np.arange(3))
+    for load, fix in ((E.load_set, "python -m grasplib engines"),
+                      (so.load_convergence, "python -m grasplib engines --convergence")):
+        with pytest.raises(ValueError, match=f"{path.name}.*{fix}"):
+            load(path)
