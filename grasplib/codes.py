@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from enum import IntEnum
 
-__all__ = ["Outcome", "Case", "Event", "ContactKind", "labels"]
+__all__ = ["Outcome", "Case", "Event", "ContactKind", "Enclosure", "Link1Rule", "Breakaway",
+           "Link1Force", "Lock", "labels"]
 
 
 class _Coded(IntEnum):
@@ -77,6 +78,44 @@ class ContactKind(_Coded):
     LINK2 = 3
     JOINT2 = 4
     OUTSIDE = 5
+
+
+class Enclosure(_Coded):
+    """``Options.enclosure``: the second point of the enclosure test at two-point contact."""
+
+    TIP = 0
+    CONTACT = 1
+    NONE = 2
+
+
+class Link1Rule(_Coded):
+    """``Options.link1``: the joint-2 actuation rule of a link-1 contact."""
+
+    ACTUATE_ONCE = 0
+    ALWAYS = 1
+    CONTACT_POINT = 2
+    REPEAT = 3
+
+
+class Breakaway(_Coded):
+    """``Options.breakaway``: what a stuck tip does when it breaks away."""
+
+    SNAP = 0
+    CONTINUE = 1
+
+
+class Link1Force(_Coded):
+    """``Options.link1_force``: the resultant reported for a link-1 contact."""
+
+    KINETIC = 0
+    NORMAL = 1
+
+
+class Lock(_Coded):
+    """``Options.lock``: a link-2 contact that runs into the friction lock."""
+
+    STALL = 0
+    SEPARATE = 1
 
 
 def labels(codes: type[_Coded]) -> tuple[str, ...]:

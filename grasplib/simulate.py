@@ -37,7 +37,7 @@ from ._checks import (
     check_range,
 )
 from ._jit import jit
-from .codes import Event, Outcome, labels
+from .codes import Breakaway, Enclosure, Event, Link1Force, Link1Rule, Lock, Outcome, labels
 from .engine import cases as EC
 from .engine import finger as EF
 from .geometry import (
@@ -70,14 +70,16 @@ OUTCOMES = labels(Outcome)
 SUCCESS_OUTCOMES = (Outcome.ENVELOPING.label, Outcome.LINK1_WRAP.label)
 _E_TO_L2 = int(Event.TO_LINK2)
 
+#: The choices of each option (those the engine takes as codes are its enumerations' labels,
+#: in the order of their codes).
 _CHOICES = {
-    "enclosure": ("tip", "contact", "none"),
-    "link1": ("actuate_once", "always", "contact_point", "repeat"),
-    "breakaway": ("snap", "continue"),
+    "enclosure": labels(Enclosure),
+    "link1": labels(Link1Rule),
+    "breakaway": labels(Breakaway),
     "eq5": ("derived", "printed"),
-    "link1_force": ("kinetic", "normal"),
+    "link1_force": labels(Link1Force),
     "limit": ("face", "link1"),
-    "lock": ("stall", "separate"),
+    "lock": labels(Lock),
 }
 
 #: Upper bounds of the numerical settings of :class:`Options` (larger can only be a mistake).
@@ -276,8 +278,10 @@ class Grasp:
 
 # -- the engine's tables --------------------------------------------------------------------
 
-#: Choices of :class:`Options` as the engine's codes: the index in :data:`_CHOICES`.
-_CODED = ("enclosure", "link1", "breakaway", "link1_force", "lock")
+#: Choices of :class:`Options` as the engine's codes: the value of the option's enumeration
+#: of :mod:`grasplib.codes` (the index of its label in :data:`_CHOICES`).
+_CODED = {"enclosure": Enclosure, "link1": Link1Rule, "breakaway": Breakaway,
+          "link1_force": Link1Force, "lock": Lock}
 #: History rows start with room for this many states (a grasp that records more runs again
 #: with room for all of them).
 _HISTORY_ROWS = 256
@@ -293,7 +297,7 @@ def _config(opts: Options) -> np.ndarray:
         "max_stalls": 40, "event_tol": opts.event_tol, "max_step": opts.max_step,
         "h0": min(opts.first_step, opts.max_step), "force_change": opts.max_force_change,
         "max_events": 60, "max_iter": max_iter,
-        **{k: _CHOICES[k].index(getattr(opts, k)) for k in _CODED},
+        **{k: int(code[getattr(opts, k).upper()]) for k, code in _CODED.items()},
     }
     return np.array([float(values[k]) for k in E.CFG_FIELDS])
 
@@ -474,6 +478,12 @@ class ContinuedTravel:
         return self.ended_by == "distance"
 
 
+# the rows of the parameter column and the fields of a solved state that continue_travel reads
+_P_XC, _P_Y0 = E.PARAM_ROWS.index("xc"), E.PARAM_ROWS.index("y0")
+_V_OK, _V_Q1, _V_Q2, _V_FN, _V_EVENT = (E.EVAL_FIELDS.index(n)
+                                        for n in ("ok", "q1", "q2", "fN", "event"))
+
+
 @jit
 def _continued(p, cfg, y):
     """The states of :func:`continue_travel` at the travels ``y`` (engine units, the grasp's
@@ -484,13 +494,13 @@ def _continued(p, cfg, y):
     q1, q2, fn1, fn2 = np.empty(n), np.empty(n), np.empty(n), np.zeros(n)
     ok, enclosed = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
     sh = EC.shape_of(p)
-    xc = p[6]
+    xc = p[_P_XC]
     for i in range(n):
-        cy = p[8] - y[i]
+        cy = p[_P_Y0] - y[i]
         ev = EC._eval_link1(p, y[i], 0.0, 0.0, cfg)
-        a, b = ev[2], ev[3]
-        q1[i], q2[i], fn1[i] = a, b, ev[7]
-        ok[i] = ev[0] and ev[10] != _E_TO_L2
+        a, b = ev[_V_Q1], ev[_V_Q2]
+        q1[i], q2[i], fn1[i] = a, b, ev[_V_FN]
+        ok[i] = ev[_V_OK] and ev[_V_EVENT] != _E_TO_L2
         if EF.link2_penetrates(a, b, xc, cy, sh, 1.0):
             foot = (xc - np.cos(a)) * np.cos(b) + (cy - np.sin(a)) * np.sin(b)
             _, q2[i], fn1[i], fn2[i], good = EC.two_point_state(p, y[i], foot < 1.0, b)

@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from .._jit import jit, jit_inline
-from ..codes import Case, Event
+from ..codes import Case, Event, Link1Force, Link1Rule
 from .finger import (
     HALF_PI,
     boundary_param,
@@ -69,8 +69,8 @@ __all__ = ["PARAM_ROWS", "CFG_FIELDS", "EVAL_FIELDS", "evaluate", "solve_tip_sli
 #: tuple ``(kind, a, b, n)``, see :mod:`grasplib.engine.objects`).
 PARAM_ROWS = ("phi1", "phi2", "k1", "k2", "mu", "r", "xc", "l", "y0", "elbow",
               "kind", "a", "b", "n")
-#: Entries of the options row (choices as codes, in the order of their tuples in
-#: :mod:`grasplib.simulate`).
+#: Entries of the options row (choices as the codes of their enumerations in
+#: :mod:`grasplib.codes`).
 CFG_FIELDS = ("max_steps", "max_turn", "max_travel", "static_friction", "eq5_derived",
               "limit_face", "max_stalls", "enclosure", "link1", "breakaway", "link1_force",
               "lock", "event_tol", "max_step", "h0", "force_change", "max_events", "max_iter")
@@ -86,6 +86,9 @@ EVAL_FIELDS = ("ok", "u", "q1", "q2", "px", "py", "alpha", "fN", "fT", "fR", "ev
 #: for them, not once per literal value)
 SLIDE_ITERATIONS, SNAP_ITERATIONS = np.int64(40), np.int64(60)
 _TS, _TK, _L2, _J2, _L1 = (int(c) for c in Case)
+# the options' codes, by name (as floats: the options row is a float array)
+_KINETIC = float(Link1Force.KINETIC)
+_L1_REPEAT = float(Link1Rule.REPEAT)
 (_E_NONE, _E_SLIP, _E_PULL, _E_SEPARATE, _E_LIMIT, _E_TWO_POINT, _E_TO_L2, _E_TO_J2,
  _E_TO_TK, _E_SLID_OFF, _E_TO_L1, _E_WRAP_OK) = (int(e) for e in list(Event)[:12])
 _STALL_ITERATIONS = 5
@@ -823,11 +826,11 @@ def _eval_link1(p, y, u, sigma, cfg):
     q2 = q1 + phi2
     fN = -k1 * th1 / a1
     ok = ok and math.isfinite(fN)
-    fR = abs(fN) * (np.hypot(1.0, mu) if cfg[C_LINK1_FORCE] == 0.0 else 1.0)
+    fR = abs(fN) * (np.hypot(1.0, mu) if cfg[C_LINK1_FORCE] == _KINETIC else 1.0)
     ev = _E_NONE
     # the wrap test and link 2 meeting the object are yes/no tests: clearance -1 or 1
     discrete = False
-    if cfg[C_LINK1] == 3.0:  # 'repeat': the wrap test at every step
+    if cfg[C_LINK1] == _L1_REPEAT:  # the wrap test at every step
         if wrap_test(q1, xc, cy, sh, l, np.bool_(True)):
             ev = _E_WRAP_OK
             discrete = True

@@ -41,7 +41,7 @@ import numpy as np
 from numba import prange
 
 from .._jit import borrow, jit, jit_inline, jit_parallel
-from ..codes import Case, ContactKind, Event, Outcome
+from ..codes import Breakaway, Case, ContactKind, Enclosure, Event, Link1Rule, Lock, Outcome
 from .approach import first_contact
 from .cases import (
     C_BREAKAWAY,
@@ -60,6 +60,8 @@ from .cases import (
     C_MAX_STEPS,
     C_MAX_TRAVEL,
     C_MAX_TURN,
+    EVAL_FIELDS,
+    PARAM_ROWS,
     SLIDE_ITERATIONS,
     evaluate,
     link2_at_angle,
@@ -124,10 +126,15 @@ HISTORY_FIELDS = ("y", "q1", "q2", "case", "px", "py", "alpha", "fN", "fT", "fR"
 (_CASE, _MODE, _OUTCOME, _STEPS, _STALLS, _SIDE, _BISECT, _FIRST, _EVENTS, _N_CLUSTER,
  _N_CORNER, _N_REC) = range(len(N_ROWS))
 # entries of a solved state (cases.EVAL_FIELDS), then the travel
+_ROW = (*EVAL_FIELDS, "y")
 (_R_OK, _R_U, _R_Q1, _R_Q2, _R_PX, _R_PY, _R_ALPHA, _R_FN, _R_FT, _R_FR, _R_EVENT, _R_BRANCH,
- _R_MARGIN, _R_Y) = range(14)
+ _R_MARGIN, _R_Y) = (_ROW.index(n) for n in ("ok", "u", "q1", "q2", "px", "py", "alpha", "fN",
+                                             "fT", "fR", "event", "branch", "margin", "y"))
+_N_ROW = len(_ROW)
 # rows of the parameter column
-_PHI1, _PHI2, _K1, _K2, _MU, _R, _XC, _L, _Y0, _ELBOW = range(10)
+_PHI1, _PHI2, _K1, _K2, _MU, _R, _XC, _L, _Y0, _ELBOW = (
+    PARAM_ROWS.index(n) for n in ("phi1", "phi2", "k1", "k2", "mu", "r", "xc", "l", "y0",
+                                  "elbow"))
 # the case data A
 _U, _SIGMA, _PSX, _PSY, _YS, _ALPHA_S = range(6)
 
@@ -137,6 +144,11 @@ _TS, _TK, _L2, _J2, _L1 = (np.int64(c) for c in Case)
 (_E_NONE, _E_SLIP, _E_PULL, _E_SEPARATE, _E_LIMIT, _E_TWO_POINT, _E_TO_L2, _E_TO_J2, _E_TO_TK,
  _E_SLID_OFF, _E_TO_L1, _E_WRAP_OK, _E_FOLD, _E_LOCK) = (np.int64(e) for e in Event)
 _NO, _YES = np.bool_(False), np.bool_(True)
+# the options' codes, by name (as floats: the options row is a float array)
+_ENC_CONTACT, _ENC_NONE = float(Enclosure.CONTACT), float(Enclosure.NONE)
+_L1_ALWAYS, _L1_CONTACT_POINT = float(Link1Rule.ALWAYS), float(Link1Rule.CONTACT_POINT)
+_L1_REPEAT = float(Link1Rule.REPEAT)
+_SNAP, _LOCK_STALL = float(Breakaway.SNAP), float(Lock.STALL)
 #: A tip stuck for at most this many ``event_tol`` of travel slipped at its onset (the probe
 #: of :func:`_start_contact` lies 4 ``event_tol`` past it) ...
 _ONSET_HOLD = 16.0
@@ -290,18 +302,19 @@ def _to_tip_slide(p, S, N, A, z, sigma):
 def _enter_link1(p, cfg, S, N, A, H):
     """Link-1 contact begins: apply the joint-2 actuation rule (``Options.link1``)."""
     y = S[_Y]
-    row = np.empty(14)
+    row = np.empty(_N_ROW)
     _store(evaluate(_L1, p, y, A, S[_Q1], S[_Q2], S[_FNLAST], cfg), y, row)
     _record_force(S, N, row[_R_FR] if row[_R_OK] != 0.0 else 0.0)
     _log(H, N, y, _L1, row, _E_TO_L1)
-    rule = cfg[C_LINK1]  # actuate_once, always, contact_point, repeat
-    if rule == 1.0:
+    rule = cfg[C_LINK1]
+    if rule == _L1_ALWAYS:
         passed = True
     else:
-        passed = wrap_test(row[_R_Q1], p[_XC], p[_Y0] - y, shape_of(p), p[_L], rule != 2.0)
+        passed = wrap_test(row[_R_Q1], p[_XC], p[_Y0] - y, shape_of(p), p[_L],
+                           rule != _L1_CONTACT_POINT)
     if passed:
         N[_OUTCOME] = _LINK1_WRAP
-    elif rule == 3.0:
+    elif rule == _L1_REPEAT:
         N[_CASE] = _L1
     else:
         N[_OUTCOME] = _WRAP_FAILED
@@ -360,7 +373,8 @@ def _point_of_normal(sh, q, cx, cy):
 
 @jit_inline
 def _store(sol, y, row):
-    """A case's solved state (a tuple) into the row ``row``, with its travel."""
+    """A case's solved state (a tuple in the order of ``EVAL_FIELDS``) into the row ``row``
+    (:data:`_ROW`: the same fields, then the travel)."""
     row[0] = 1.0 if sol[0] else 0.0
     row[1], row[2], row[3], row[4], row[5] = sol[1], sol[2], sol[3], sol[4], sol[5]
     row[6], row[7], row[8], row[9] = sol[6], sol[7], sol[8], sol[9]
@@ -373,10 +387,10 @@ def _two_point(p, cfg, N, q1, q2, px, py, cy, on_link2, alpha1):
     ``(px, py)`` is the contact on the second link (``enclosure='contact'``), ``alpha1`` the
     angle of the first contact on the object (``q1``: link 1 tangent to it)."""
     tx, ty = _tip(q1, q2, p[_L])
-    rule = cfg[C_ENCLOSURE]  # tip, contact, none
-    if rule == 1.0 and on_link2:
+    rule = cfg[C_ENCLOSURE]
+    if rule == _ENC_CONTACT and on_link2:
         tx, ty = px, py
-    ok = True if rule == 2.0 else encloses(alpha1, tx, ty, p[_XC], cy, shape_of(p))
+    ok = True if rule == _ENC_NONE else encloses(alpha1, tx, ty, p[_XC], cy, shape_of(p))
     N[_OUTCOME] = _ENVELOPING if ok else _NOT_ENVELOPING
 
 
@@ -425,7 +439,7 @@ def _classify(p, cfg, S, N, A, H, y, ev):
     case = N[_CASE]
     code = int(ev[_R_EVENT])
     if (code == _E_SEPARATE and case == _L2 and abs(ev[_R_FN]) * p[_L] > p[_K2]
-            and cfg[C_LOCK] == 0.0):
+            and cfg[C_LOCK] == _LOCK_STALL):
         code = _E_LOCK
     _log(H, N, y, case, ev, code)
     if code == _E_TO_L2 and case == _TS:
@@ -467,7 +481,7 @@ def _handle(p, cfg, S, N, A, W, H, y, ev, code, case, cy):
         # a tip that slips at the onset of its contact (see _start_contact's probe) held no
         # spring energy to release: it slides from the start, on the sliding state found
         # from the finger at rest
-        snap = cfg[C_BREAKAWAY] == 0.0
+        snap = cfg[C_BREAKAWAY] == _SNAP
         held = y - A[_YS] > _max(_ONSET_HOLD * cfg[C_EVENT_TOL], _HOLD_TRAVEL) * p[_L]
         released = snap and held and _release(p, cfg, S, N, A, W, H, y, q1, q2, ev[_R_ALPHA],
                                                sigma)
@@ -569,7 +583,7 @@ def _branch_end(p, cfg, S, N, A, W, H):
     case = N[_CASE]
     y = S[_Y]
     l = p[_L]
-    row = np.empty(14)
+    row = np.empty(_N_ROW)
     _store(evaluate(case, p, y, A, S[_Q1], S[_Q2], S[_FNLAST], cfg), y, row)
     gap = link1_gap(row[_R_Q1], p[_XC], p[_Y0] - y, shape_of(p), l)
     if row[_R_OK] != 0.0 and gap < 1e-4 * l and case != _L1:
@@ -991,7 +1005,7 @@ def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
             p[_ELBOW] = 1.0 if wrap(q2 - q1) >= 0.0 else -1.0
             tx, ty = _tip(q1, q2, l)
             _stick(p, S, N, A, tx, ty)
-            row = np.empty(14)
+            row = np.empty(_N_ROW)
             _store(evaluate(_TS, p, y, A, q1, q2, 0.0, cfg), y, row)
             if row[_R_EVENT] == _E_SLIP:
                 sig = 1.0 if row[_R_FT] >= 0.0 else -1.0
@@ -1196,7 +1210,7 @@ def run_grasp(p, cfg, S, N, A, W, H):
     _start_contact(p, cfg, S, N, A, W, H, kind, 0.0, _NO)
     tol = cfg[C_EVENT_TOL] * p[_L]
     hmax = cfg[C_MAX_STEP] * p[_L]
-    ev = np.empty(14)
+    ev = np.empty(_N_ROW)
     for _ in range(int(cfg[C_MAX_ITER])):
         if N[_OUTCOME] != _RUNNING:
             return
