@@ -8,6 +8,7 @@ environments: grasper compliance and configuration optimization*.
 >>> g = simulate(f, r=0.5, x_c=0.3)
 """
 
+from ._version import __version__
 from .codes import Case, ContactKind, Event, Outcome
 from .geometry import Finger
 from .simulate import (
@@ -20,8 +21,6 @@ from .simulate import (
     simulate_batch,
 )
 from .sweep import GraspRange, Sweep, grasp_range, load_sweep, sweep_length, sweep_width
-
-__version__ = "0.1.0"
 
 __all__ = [
     "Finger",

@@ -882,7 +882,7 @@ def set_provenance(engines: tuple[str, ...] = ENGINES,
     import platform
     from dataclasses import asdict
 
-    from . import __version__
+    from ._version import __version__
     from .sweep import _fingerprint
 
     settings = settings or DEFAULTS

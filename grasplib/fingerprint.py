@@ -4,10 +4,11 @@ A cache (the sweeps, the engines set) is stale when a result it holds would chan
 the text of a source file changes. The fingerprint is the result of a fixed set of probes run
 through the same code as the caches: single grasps chosen to pass every contact case, the
 release after a breakaway, every event that ends a grasp, the non-circular shapes and every
-modelling option (:data:`PROBES`), and two small sweeps through the sweep pipeline (chunks,
-grasp ranges and mean forces, :data:`MINI_SWEEPS`). Each cache stores the fingerprint it was
-made with; :func:`differences` compares it with a fresh one, integers (outcomes, first
-contacts, counts of successes) exactly and floats within :data:`RTOL`.
+modelling option (:data:`PROBES`, :func:`probe_grasps`); the sweeps add two small sweeps
+through their own pipeline, chunks, grasp ranges and mean forces
+(:func:`grasplib.sweep.cache_fingerprint`). Each cache stores the fingerprint it was made
+with; :func:`differences` compares it with a fresh one, integers (outcomes, first contacts,
+counts of successes) exactly and floats within :data:`RTOL`.
 
 The tolerance. The engine's results differ between processors in their last bits (numpy picks
 CPU-specific kernels, and compiled and plain-Python code round differently): a few ulps at the
@@ -31,9 +32,7 @@ import math
 from collections.abc import Mapping
 from functools import lru_cache
 
-import numpy as np
-
-__all__ = ["RTOL", "ATOL", "PROBES", "MINI_SWEEPS", "fingerprint", "differences"]
+__all__ = ["RTOL", "ATOL", "PROBES", "probe_grasps", "differences"]
 
 #: Relative and absolute tolerance on the fingerprint's floats (see the module docstring).
 RTOL, ATOL = 1e-6, 1e-9
@@ -78,16 +77,6 @@ PROBES = (
     (40, 45, 0.1, 2.0, 0.9, 0.80, {"static_friction": 2.0}),
 )
 
-#: The small sweeps (mu = 2, the default options): (kind, the grid and the offsets' step as
-#: :func:`grasplib.sweep_length` or :func:`grasplib.sweep_width` take them).
-MINI_SWEEPS = (
-    ("length", {"phi1": (25.0, 40.0), "phi2": (45.0,), "k_ratio": (0.1,), "r": (0.1, 0.9),
-                "dx": 0.05}),
-    ("width", {"phi1": (30.0,), "aspect": (1.0, 2.0), "k_ratio": (1.0,), "r": (0.5,),
-               "dx": 0.05}),
-)
-
-
 def _shape(obj):
     from .shapes import Ellipse, Superellipse
 
@@ -112,20 +101,6 @@ def _grasps() -> dict[str, list]:
     return out
 
 
-def _sweeps() -> dict[str, dict[str, list]]:
-    from .sweep import _sweep
-
-    out = {}
-    for kind, kw in MINI_SWEEPS:
-        second = kw["phi2"] if kind == "length" else kw["aspect"]
-        s = _sweep(kind, kw["phi1"], second, kw["k_ratio"], kw["r"], 2.0, kw["dx"], None,
-                   executor=None, jobs=1, progress=False, out=None, fingerprint=False)
-        out[kind] = {name: [_plain(v) for v in np.asarray(s[name], dtype=float).ravel()]
-                     for name in ("x_c_max", "mean_force", "mean_force_free", "n_success")}
-        out[kind]["outcome"] = np.asarray(s["outcome"]).ravel().tolist()
-    return out
-
-
 def _plain(v) -> float | None:
     """A float for JSON, NaN as None (so that equal fingerprints compare equal with ``==``)."""
     v = float(v)
@@ -134,11 +109,12 @@ def _plain(v) -> float | None:
 
 @lru_cache(maxsize=1)
 def _cached() -> dict:
-    return {"grasps": _grasps(), "sweeps": _sweeps()}
+    return _grasps()
 
 
-def fingerprint() -> dict:
-    """The solver's fingerprint (JSON-ready): the probes' results, computed once a process."""
+def probe_grasps() -> dict:
+    """The probe grasps' results (JSON-ready: outcome and first-contact labels, travel to the
+    decision and peak forces, NaN as None), computed once a process."""
     import copy
 
     return copy.deepcopy(_cached())

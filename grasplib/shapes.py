@@ -188,6 +188,12 @@ class _Compiled(Shape):
         arrays)."""
         raise NotImplementedError
 
+    def shape_tuple(self):
+        """``(kind, a, b, n)``, the shape as the compiled engine takes it (floats, or arrays
+        of one element per grasp): what :func:`grasplib.engine.objects.shape_tuple_columns`
+        reads, so that the engine needs no import of this module."""
+        return self._sh()
+
     def _map(self, scalar, loop, *args):
         """``scalar`` (a function of :mod:`grasplib.engine.objects`) for every element of the
         broadcast of ``args`` and the shape's parameters: called directly where all are

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import itertools
@@ -60,6 +61,8 @@ __all__ = [
     "read_sweep",
     "default_path",
     "fingerprint_differences",
+    "cache_fingerprint",
+    "MINI_SWEEPS",
     "SWEEP_KINDS",
 ]
 
@@ -535,12 +538,47 @@ def _empty_chunk(shape: tuple[int, ...], n_x: int) -> dict[str, np.ndarray]:
 
 # -- metadata and hashing ------------------------------------------------------------------------
 
-def _fingerprint() -> dict:
-    """The solver's fingerprint (:func:`grasplib.fingerprint.fingerprint`): what a cache's
-    numbers depend on, as results (a cache is stale when it differs, not when a file does)."""
-    from .fingerprint import fingerprint
+#: The small sweeps of the fingerprint (mu = 2, the default options): (kind, the grid and the
+#: offsets' step as :func:`sweep_length` or :func:`sweep_width` take them).
+MINI_SWEEPS = (
+    ("length", {"phi1": (25.0, 40.0), "phi2": (45.0,), "k_ratio": (0.1,), "r": (0.1, 0.9),
+                "dx": 0.05}),
+    ("width", {"phi1": (30.0,), "aspect": (1.0, 2.0), "k_ratio": (1.0,), "r": (0.5,),
+               "dx": 0.05}),
+)
 
-    return fingerprint()
+
+def _mini_sweeps() -> dict[str, dict[str, list]]:
+    """The :data:`MINI_SWEEPS`' ranges, mean forces, successes and outcomes (JSON-ready)."""
+    from .fingerprint import _plain
+
+    out = {}
+    for kind, kw in MINI_SWEEPS:
+        second = kw["phi2"] if kind == "length" else kw["aspect"]
+        s = _sweep(kind, kw["phi1"], second, kw["k_ratio"], kw["r"], 2.0, kw["dx"], None,
+                   executor=None, jobs=1, progress=False, out=None, fingerprint=False)
+        out[kind] = {name: [_plain(v) for v in np.asarray(s[name], dtype=float).ravel()]
+                     for name in ("x_c_max", "mean_force", "mean_force_free", "n_success")}
+        out[kind]["outcome"] = np.asarray(s["outcome"]).ravel().tolist()
+    return out
+
+
+@functools.lru_cache(maxsize=1)
+def _cache_fingerprint() -> str:
+    from .fingerprint import probe_grasps
+
+    return json.dumps({"grasps": probe_grasps(), "sweeps": _mini_sweeps()})
+
+
+def cache_fingerprint() -> dict:
+    """What a cache's numbers depend on, as results (:mod:`grasplib.fingerprint`): the probe
+    grasps and the :data:`MINI_SWEEPS` through this module's own pipeline, computed once a
+    process (JSON-ready). A cache is stale when it differs, not when a source file does."""
+    return json.loads(_cache_fingerprint())
+
+
+def _fingerprint() -> dict:
+    return cache_fingerprint()
 
 
 def fingerprint_differences(stored, fresh) -> list[str]:
@@ -552,7 +590,7 @@ def fingerprint_differences(stored, fresh) -> list[str]:
 
 
 def _package_version() -> str:
-    from . import __version__
+    from ._version import __version__
 
     return __version__
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from grasplib import fingerprint as fp
-from grasplib.sweep import DATA_DIR, read_sweep
+from grasplib.sweep import DATA_DIR, cache_fingerprint, read_sweep
 
 PACKAGE = Path(fp.__file__).resolve().parent
 
@@ -59,7 +59,7 @@ def _planted(tmp_path: Path, edit: tuple[str, str, str]) -> dict:
     path.write_text(text.replace(old, new))
     env = {**os.environ, "NUMBA_DISABLE_JIT": "1", "PYTHONPATH": str(tmp_path),
            "PYTHONWARNINGS": "ignore"}
-    code = "import json, grasplib.fingerprint as f; print(json.dumps(f.fingerprint()))"
+    code = "import json, grasplib.sweep as s; print(json.dumps(s.cache_fingerprint()))"
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path,
                          capture_output=True, text=True, timeout=600, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -76,7 +76,7 @@ def test_an_edit_that_changes_results_makes_the_caches_stale(name, tmp_path):
 
 
 def test_the_fingerprint_is_the_shipped_caches():
-    fresh = fp.fingerprint()
+    fresh = cache_fingerprint()
     assert fp.differences(_stored(), fresh) == []
     s = read_sweep(DATA_DIR / "sweep_width.npz")
     assert fp.differences(s.meta["inputs"]["fingerprint"], fresh) == []

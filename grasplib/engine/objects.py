@@ -994,25 +994,22 @@ def map_ring_angle(Z):
 def shape_tuple_columns(shape, size):
     """The ``(4, size)`` float array of ``(kind, a, b, n)`` columns of ``shape``.
 
-    ``shape`` is a :class:`grasplib.shapes.Circle`, :class:`~grasplib.shapes.Ellipse` or
-    :class:`~grasplib.shapes.Superellipse` (scalar parameters or arrays of ``size`` elements,
-    broadcast), or a radius (a float or an array: a circle). Column ``i`` is the ``sh`` of
-    element ``i`` for the functions of this module.
+    ``shape`` is a radius (a float or an array: a circle) or a shape that gives its own tuple,
+    ``shape.shape_tuple()`` (the compiled shapes of :mod:`grasplib.shapes`: scalar parameters
+    or arrays of ``size`` elements, broadcast); this module does not import them. Column ``i``
+    is the ``sh`` of element ``i`` for the functions of this module.
     """
-    from ..shapes import Circle, Ellipse, Shape, Superellipse
-
-    def row(v):
-        v = np.asarray(v, dtype=float)
-        return np.broadcast_to(v.ravel() if v.ndim else v, (size,))
-
-    out = np.empty((4, size))
-    if isinstance(shape, Circle) or not isinstance(shape, Shape):
-        r = row(shape.r if isinstance(shape, Circle) else shape)
-        out[0], out[1], out[2], out[3] = CIRCLE, r, r, 2.0
-    elif isinstance(shape, Ellipse):
-        out[0], out[1], out[2], out[3] = ELLIPSE, row(shape.a), row(shape.b), 2.0
-    elif isinstance(shape, Superellipse):
-        out[0], out[1], out[2], out[3] = SUPERELLIPSE, row(shape.a), row(shape.b), row(shape.n)
+    own = getattr(shape, "shape_tuple", None)
+    if own is not None:
+        parts = own()
     else:
-        raise TypeError(f"no compiled primitives for {type(shape).__name__}")
+        try:
+            r = np.asarray(shape, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"no compiled primitives for {type(shape).__name__}") from None
+        parts = (CIRCLE, r, r, 2.0)
+    out = np.empty((4, size))
+    for i, v in enumerate(parts):
+        v = np.asarray(v, dtype=float)
+        out[i] = np.broadcast_to(v.ravel() if v.ndim else v, (size,))
     return out
