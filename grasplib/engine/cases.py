@@ -93,18 +93,23 @@ _L1_REPEAT = float(Link1Rule.REPEAT)
  _E_TO_TK, _E_SLID_OFF, _E_TO_L1, _E_WRAP_OK) = (int(e) for e in list(Event)[:12])
 _STALL_ITERATIONS = 5
 _NAN = np.nan
+# the rows of the parameter column, by name
+(_PHI1, _PHI2, _K1, _K2, _MU, _R, _XC, _L, _Y0, _ELBOW, _KIND, _A, _B, _N) = (
+    PARAM_ROWS.index(n) for n in ("phi1", "phi2", "k1", "k2", "mu", "r", "xc", "l", "y0",
+                                  "elbow", "kind", "a", "b", "n"))
 
 
 @jit
 def _params(p):
     """phi1, phi2, k1, k2, mu, r, xc, l, y0, elbow of the grasp's column ``p``."""
-    return p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
+    return (p[_PHI1], p[_PHI2], p[_K1], p[_K2], p[_MU], p[_R], p[_XC], p[_L], p[_Y0],
+            p[_ELBOW])
 
 
 @jit
 def shape_of(p):
     """The object's shape tuple ``(kind, a, b, n)`` of the grasp's column ``p``."""
-    return (p[10], p[11], p[12], p[13])
+    return (p[_KIND], p[_A], p[_B], p[_N])
 
 
 @jit
@@ -345,13 +350,13 @@ def tip_slide_valid(sh, alpha, q1, q2, fN):
 def solve_tip_slide_from_rest(p, y, alpha0, sigma, derived):
     """Sliding-tip equilibrium found by Newton from the undeflected finger (the snap after a
     breakaway); ``ok`` also needs a valid contact on the tip's elbow branch."""
-    k2, l, elbow = p[3], p[7], p[9]
+    k2, l, elbow = p[_K2], p[_L], p[_ELBOW]
     z0 = np.zeros(4)
     z0[2] = alpha0
     z0[3] = 1e-3 * k2 / l
     z, conv = solve_tip_slide(p, y, z0, sigma, derived, SNAP_ITERATIONS)
-    q1 = p[0] + z[0]
-    q2 = q1 + p[1] + z[1]
+    q1 = p[_PHI1] + z[0]
+    q2 = q1 + p[_PHI2] + z[1]
     gamma = q2 - q1
     ok = conv and elbow * gamma >= -1e-12 and abs(gamma) <= np.pi
     ok = ok and tip_slide_valid(shape_of(p), z[2], q1, q2, z[3])
@@ -609,7 +614,7 @@ def _link2_shape_at(p, y, t):
     2's angle when it is tangent there), the boundary's first and second derivatives there
     and ``t`` (:func:`grasplib.engine.objects.frame`: one sine and cosine of ``t``)."""
     x, yy, dx, dy, ddx, ddy, c2, s2 = frame(shape_of(p), t)
-    return p[6] + x, p[8] - y + yy, c2, s2, dx, dy, ddx, ddy, t
+    return p[_XC] + x, p[_Y0] - y + yy, c2, s2, dx, dy, ddx, ddy, t
 
 
 @jit
@@ -730,7 +735,7 @@ def _newton_link2_shape(p, y, s0, t0, tol=1e-12, maxit=40, dz_max=0.25):
 def _eval_link2(p, y, u, sigma, q2_last, cfg):
     phi1, phi2, k1, k2, mu, r, xc, l, y0, _ = _params(p)
     cy = y0 - y
-    if p[10] != CIRCLE:
+    if p[_KIND] != CIRCLE:
         # 2-D Newton in (s, t) from the last state; on entering link 2 and near joint 2
         # (sigma +-1) the solution keeps joint 2 on its side of the line from the base to
         # the object centre (the other side is another equilibrium)
