@@ -43,7 +43,7 @@ from numba.core.caching import FunctionCache
 from numba.core.dispatcher import Dispatcher
 from numba.extending import intrinsic, overload
 
-__all__ = ["JIT_OPTIONS", "CacheWarning", "borrow", "jit", "jit_inline", "jit_parallel",
+__all__ = ["JIT_OPTIONS", "CacheWarning", "jit", "jit_inline", "jit_parallel",
            "sources_digest"]
 
 #: compile options of every grasplib function (see the module docstring)
@@ -161,8 +161,9 @@ def jit_parallel(func: Callable) -> Callable:
     return _compile(func, parallel=True)
 
 
-def borrow(a):
-    """``a`` itself; in compiled code, a view of the array ``a`` that owns no reference.
+def _borrow(a):
+    """``a`` itself; in compiled code, a view of the array ``a`` that owns no reference
+    (private: for the batch loops of :mod:`grasplib.engine.travel` only).
 
     A compiled function that receives an array increments the array's reference count on
     entry and decrements it on exit, with atomic instructions (``NRT_incref`` /
@@ -171,7 +172,9 @@ def borrow(a):
     on the issue set (profiled on a 2-core AMD EPYC). A borrowed view has a null memory-info
     pointer, for which both are no-ops. It must not outlive ``a``: borrow only arrays that
     the caller keeps alive for the whole call (not a temporary allocated in the same
-    function, which numba frees right after its last use).
+    function, which numba frees right after its last use), and never return it to Python.
+    ``tests/test_engine.py`` holds the rest: the array model's first two members are the
+    pointers it nulls, and numba's allocation statistics balance over a batch.
     """
     return a
 
@@ -186,7 +189,7 @@ def _borrowed(typingctx, a):
     return a(a), codegen
 
 
-@overload(borrow)
+@overload(_borrow)
 def _borrow_overload(a):
     if isinstance(a, types.Array):
         return lambda a: _borrowed(a)

@@ -342,22 +342,74 @@ def test_interleaved_order_is_a_permutation_whose_shares_span_the_batch(n, nt):
 
 
 def test_borrowed_view_is_the_array_without_its_reference():
-    """:func:`grasplib._jit.borrow`: in Python the array itself; in compiled code a view of the
-    same memory (writes reach the owner, reads see it, shape and strides kept) whose
+    """:func:`grasplib._jit._borrow`: in Python the array itself; in compiled code a view of
+    the same memory (writes reach the owner, reads see it, shape and strides kept) whose
     memory-info pointer is null, so that passing it on costs no reference counting."""
     from numba import njit
 
-    from grasplib._jit import borrow
+    from grasplib._jit import _borrow
 
     a = np.arange(6.0).reshape(2, 3)
-    assert borrow(a) is a
+    assert _borrow(a) is a
 
     @njit
     def fill_row(m, i, value):
-        v = borrow(m[i])
+        v = _borrow(m[i])
         v[:] = value
         return v.sum(), v.shape[0], v.strides[0]
 
     total, size, stride = fill_row(a, 1, 2.5)
     assert (total, size, stride) == (7.5, 3, 8)
     np.testing.assert_array_equal(a, [[0.0, 1.0, 2.0], [2.5, 2.5, 2.5]])
+
+
+def test_borrow_nulls_the_array_models_reference_pointers():
+    """The two members of numba's array model that ``_borrow`` sets to null are its memory
+    information and its parent (numba's data model, for every array type the engine
+    borrows: 1-d float and integer rows, 2-d history rows)."""
+    from numba import types
+    from numba.core.datamodel import default_manager
+
+    for t in (types.float64[::1], types.int64[::1], types.float64[:, ::1]):
+        assert default_manager[t]._fields[:2] == ("meminfo", "parent"), t
+
+
+def test_borrowed_arrays_stay_in_the_batch_loops():
+    """Only the batch loops borrow, each passes the views straight to ``run_grasp`` and
+    returns nothing: no borrowed array can reach Python."""
+    import ast
+    import inspect
+
+    from grasplib.engine import travel
+
+    tree = ast.parse(inspect.getsource(travel))
+    users = {f.name for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)
+             and any(isinstance(c, ast.Call) and getattr(c.func, "id", "") == "_borrow"
+                     for c in ast.walk(f))}
+    assert users == {"run_serial", "run_parallel"}
+    for f in ast.walk(tree):
+        if isinstance(f, ast.FunctionDef) and f.name in users:
+            assert all(r.value is None for r in ast.walk(f) if isinstance(r, ast.Return))
+
+
+def test_allocations_balance_over_a_batch():
+    """numba's own allocation statistics (``NUMBA_NRT_STATS=1``): every allocation that a
+    batch of grasps makes in compiled code is freed by its end (a borrowed view that
+    outlived its owner, or a reference count left behind, would unbalance them)."""
+    code = """
+import numpy as np
+import grasplib as g
+from numba.core.runtime import rtsys
+g.simulate_batch(25, 45, 0.1, 2.0, 0.5, np.linspace(0, 1, 40))  # compiled and warm
+before = rtsys.get_allocation_stats()
+g.simulate_batch([25, 40, 60], [45, 45, 15], 0.1, 2.0, 0.5, np.linspace(0, 1, 60)[:, None])
+after = rtsys.get_allocation_stats()
+d = [a - b for a, b in zip(after, before)]
+print(d[0] - d[1], d[2] - d[3], d[0])
+"""
+    env = {**os.environ, "NUMBA_NRT_STATS": "1"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, timeout=600, check=True)
+    alloc_minus_free, mi_alloc_minus_free, n_alloc = map(int, out.stdout.split()[-3:])
+    assert n_alloc > 0  # the statistics count
+    assert alloc_minus_free == 0 and mi_alloc_minus_free == 0

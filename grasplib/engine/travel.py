@@ -40,7 +40,7 @@ import math
 import numpy as np
 from numba import prange
 
-from .._jit import borrow, jit, jit_inline, jit_parallel
+from .._jit import _borrow, jit, jit_inline, jit_parallel
 from ..codes import Breakaway, Case, ContactKind, Enclosure, Event, Link1Rule, Lock, Outcome
 from .approach import first_contact
 from .cases import (
@@ -1228,12 +1228,12 @@ def run_grasp(p, cfg, S, N, A, W, H):
 def run_serial(P, cfg, S, N, A, W, H):
     """:func:`run_grasp` for every row of the parameter table ``P`` (one per grasp), on
     this thread. The state arrays have one row per grasp (:func:`new_state`); each grasp
-    gets borrowed views of its rows (:func:`grasplib._jit.borrow`: no reference counting in
+    gets borrowed views of its rows (:func:`grasplib._jit._borrow`: no reference counting in
     the calls below, the caller holds the arrays)."""
-    c = borrow(cfg)
+    c = _borrow(cfg)
     for i in range(P.shape[0]):
-        run_grasp(borrow(P[i]), c, borrow(S[i]), borrow(N[i]), borrow(A[i]), borrow(W[i]),
-                  borrow(H[i]))
+        run_grasp(_borrow(P[i]), c, _borrow(S[i]), _borrow(N[i]), _borrow(A[i]), _borrow(W[i]),
+                  _borrow(H[i]))
 
 
 @jit_parallel
@@ -1242,9 +1242,9 @@ def run_parallel(P, cfg, S, N, A, W, H, order):
     the order ``order`` (a permutation of the rows: numba's default threading layer gives
     each thread one contiguous share of the loop, so the order decides the balance; see
     :func:`grasplib.engine.run_batch`)."""
-    c = borrow(cfg)
+    c = _borrow(cfg)
     for k in prange(order.shape[0]):
         i = order[k]
-        run_grasp(borrow(P[i]), c, borrow(S[i]), borrow(N[i]), borrow(A[i]), borrow(W[i]),
-                  borrow(H[i]))
+        run_grasp(_borrow(P[i]), c, _borrow(S[i]), _borrow(N[i]), _borrow(A[i]), _borrow(W[i]),
+                  _borrow(H[i]))
 
