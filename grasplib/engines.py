@@ -109,7 +109,7 @@ __all__ = ["ENGINES", "Settings", "PYMUNK", "MUJOCO", "DEFAULTS", "EngineGrasp",
            "run_pymunk", "run_mujoco", "read_case", "versions", "SET_FIELDS", "designed_set",
            "panel_optima", "set_provenance", "run_set", "load_set", "default_set_path",
            "VARIANTS", "CHEAPER", "variant", "convergence_subset", "convergence",
-           "save_convergence", "read_npz_cache", "ENGINE_PROBES", "ENGINE_PROBE_TRAVEL",
+           "save_convergence", "ENGINE_PROBES", "ENGINE_PROBE_TRAVEL",
            "engine_fingerprint"]
 
 #: The engines, by name.
@@ -857,6 +857,8 @@ def engine_fingerprint(engines: tuple[str, ...] = ENGINES,
     deflections and number of recorded rows. About a second of CPU per engine."""
     from dataclasses import replace
 
+    from .fingerprint import json_float
+
     out = {}
     for e in engines:
         s = replace((settings or DEFAULTS).get(e, DEFAULTS[e]), max_travel=ENGINE_PROBE_TRAVEL)
@@ -866,8 +868,7 @@ def engine_fingerprint(engines: tuple[str, ...] = ENGINES,
             g = run(e, Finger(p1, p2, k), r, x_c, settings=s)
             rows["outcome"].append(g.outcome)
             for name in ("y_end", "max_force", "theta1", "theta2"):
-                v = float(getattr(g, name))
-                rows[name].append(None if math.isnan(v) else v)
+                rows[name].append(json_float(getattr(g, name)))
             rows["n_rows"].append(float(len(g.history.y)))
         out[e] = rows
     return out
@@ -883,12 +884,12 @@ def set_provenance(engines: tuple[str, ...] = ENGINES,
     from dataclasses import asdict
 
     from ._version import __version__
-    from .sweep import _fingerprint
+    from .sweep import cache_fingerprint
 
     settings = settings or DEFAULTS
     return {
         "format": SET_FORMAT, "engines_fingerprint": engine_fingerprint(engines, settings),
-        "solver_fingerprint": _fingerprint(), "grasplib": __version__, "numpy": np.__version__,
+        "solver_fingerprint": cache_fingerprint(), "grasplib": __version__, "numpy": np.__version__,
         "python": platform.python_version(), "versions": versions(),
         "engines": list(engines), "settings": {e: asdict(settings[e]) for e in engines},
         "options": asdict(Options()),
@@ -998,34 +999,12 @@ def _asdict(s: Settings) -> dict:
     return asdict(s)
 
 
-def read_npz_cache(path, what: str, regenerate: str) -> tuple[dict[str, np.ndarray], dict]:
-    """The arrays of a cache written by :func:`numpy.savez` with a JSON ``meta`` entry, and
-    that ``meta``; a file that cannot be read raises ``ValueError`` naming it and the command
-    that makes it again (``what``: the cache's name in the message)."""
-    import json
-    import zipfile
-
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files if k != "meta"}
-            meta = json.loads(str(z["meta"]))
-    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile) as exc:
-        if isinstance(exc, FileNotFoundError):
-            raise
-        raise ValueError(f"{path} is not a readable {what} ({type(exc).__name__}: {exc}); "
-                         f"make it again with `{regenerate}`") from exc
-    if not isinstance(meta, dict):
-        raise ValueError(f"{path} is not a readable {what} (its meta is not a JSON object); "
-                         f"make it again with `{regenerate}`")
-    return arrays, meta
-
-
 def load_set(path) -> tuple[dict[str, np.ndarray], dict]:
     """A set file's arrays and its provenance; ``meta['stale']`` lists what differs from the
     current provenance (``engines_fingerprint``, ``versions``, ...; empty: current)."""
-    arrays, meta = read_npz_cache(path, "designed set", "python -m grasplib engines")
-    from .sweep import fingerprint_differences
+    from .sweep import fingerprint_differences, read_npz_cache
 
+    arrays, meta = read_npz_cache(path, "designed set", "python -m grasplib engines")
     now = set_provenance(tuple(meta.get("engines", ENGINES)))
     keyed = ("solver_fingerprint", "engines_fingerprint")  # results, within a tolerance
     meta["stale"] = [k for k in now if k not in keyed and meta.get(k) != now[k]]

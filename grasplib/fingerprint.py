@@ -32,7 +32,7 @@ import math
 from collections.abc import Mapping
 from functools import lru_cache
 
-__all__ = ["RTOL", "ATOL", "PROBES", "probe_grasps", "differences"]
+__all__ = ["RTOL", "ATOL", "PROBES", "probe_grasps", "differences", "json_float"]
 
 #: Relative and absolute tolerance on the fingerprint's floats (see the module docstring).
 RTOL, ATOL = 1e-6, 1e-9
@@ -97,11 +97,11 @@ def _grasps() -> dict[str, list]:
         out["outcome"].append(g.outcome)
         out["first_contact"].append(g.first_contact)
         for name in ("y_end", "max_force", "max_force_free"):
-            out[name].append(_plain(getattr(g, name)))
+            out[name].append(json_float(getattr(g, name)))
     return out
 
 
-def _plain(v) -> float | None:
+def json_float(v) -> float | None:
     """A float for JSON, NaN as None (so that equal fingerprints compare equal with ``==``)."""
     v = float(v)
     return None if math.isnan(v) else v

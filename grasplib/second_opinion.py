@@ -777,7 +777,7 @@ def load_convergence(path) -> tuple[dict[tuple[str, str], dict[str, np.ndarray]]
     """A file of :func:`grasplib.engines.save_convergence`: ``{(engine, variant): {field:
     array over grasps}}`` (variants with spaces, as :data:`grasplib.engines.VARIANTS`; the
     grasps' ``design``, ``phi1``, ... under the key ``('grasps', '')``) and the provenance."""
-    from .engines import read_npz_cache
+    from .sweep import read_npz_cache
 
     arrays, meta = read_npz_cache(Path(path), "convergence check",
                                   "python -m grasplib engines --convergence")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import functools
 import hashlib
 import inspect
@@ -61,6 +62,7 @@ __all__ = [
     "read_sweep",
     "default_path",
     "fingerprint_differences",
+    "read_npz_cache",
     "cache_fingerprint",
     "MINI_SWEEPS",
     "SWEEP_KINDS",
@@ -550,14 +552,14 @@ MINI_SWEEPS = (
 
 def _mini_sweeps() -> dict[str, dict[str, list]]:
     """The :data:`MINI_SWEEPS`' ranges, mean forces, successes and outcomes (JSON-ready)."""
-    from .fingerprint import _plain
+    from .fingerprint import json_float
 
     out = {}
     for kind, kw in MINI_SWEEPS:
         second = kw["phi2"] if kind == "length" else kw["aspect"]
         s = _sweep(kind, kw["phi1"], second, kw["k_ratio"], kw["r"], 2.0, kw["dx"], None,
                    executor=None, jobs=1, progress=False, out=None, fingerprint=False)
-        out[kind] = {name: [_plain(v) for v in np.asarray(s[name], dtype=float).ravel()]
+        out[kind] = {name: [json_float(v) for v in np.asarray(s[name], dtype=float).ravel()]
                      for name in ("x_c_max", "mean_force", "mean_force_free", "n_success")}
         out[kind]["outcome"] = np.asarray(s["outcome"]).ravel().tolist()
     return out
@@ -735,6 +737,26 @@ def _load_npz(path: Path) -> dict[str, np.ndarray]:
         raise
     except _READ_ERRORS as exc:
         raise _Bad(f"unreadable ({type(exc).__name__}: {exc})") from None
+
+
+def read_npz_cache(path, what: str, regenerate: str) -> tuple[dict[str, np.ndarray], dict]:
+    """The arrays of another cache of npz arrays with a JSON ``meta`` member (the engines'
+    files), checked as a sweep's file is read (:func:`_load_npz`), and that ``meta``; a file
+    that cannot be read raises ``ValueError`` naming it (``what``: the cache's name) and the
+    command ``regenerate`` that makes it again."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(errno.ENOENT, "No such file", str(path))
+    try:
+        arrays = _load_npz(path)
+        meta = json.loads(str(arrays.pop("meta")))
+        if not isinstance(meta, dict):
+            raise _Bad("its meta is not a JSON object")
+    except (_Bad, KeyError, ValueError) as exc:
+        why = "no 'meta' member" if isinstance(exc, KeyError) else str(exc)
+        raise ValueError(f"{path} is not a readable {what} ({why}); make it again with "
+                         f"`{regenerate}`") from None
+    return arrays, meta
 
 
 def _parse_meta(arrays: dict[str, np.ndarray]) -> dict:

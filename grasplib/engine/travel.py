@@ -626,6 +626,21 @@ def _tip_path_end(sh, a, q1, q2, xc, cy, l, face):
 
 
 @jit
+def _land_tip_path_end(p, cfg, S, N, A, kind, q1, q2, cy):
+    """Go on from an end of a tip's path along the object (:func:`_tip_path_end`, kind 1 to
+    4) at link angles ``q1, q2``: two-point contact, link 2 tangent at the tip, slid off, or
+    the deflection limit."""
+    if kind == 1:
+        tx, ty = _tip(q1, q2, p[_L])
+        _two_point(p, cfg, N, q1, q2, tx, ty, cy, _NO, q1)
+    elif kind == 2:
+        S[_Q1], S[_Q2] = q1, q2
+        _enter_link2(p, S, N, A, q1, p[_L])
+    else:
+        N[_OUTCOME] = _SLID_OFF if kind == 3 else _LIMIT
+
+
+@jit
 def _scan_tip_slip(p, cfg, y, a0, sig):
     """Slip of a sliding tip along the fixed object from contact parameter ``a0`` in its
     sliding direction ``sig``, sampled over a quarter turn (:data:`_SLIP_SAMPLES`).
@@ -667,18 +682,10 @@ def _snap_tip(p, cfg, S, N, A, W, H):
     _restart(p, cfg, S, N, W, y)
     if kind < 0:
         N[_OUTCOME] = _SOLVER_FAILURE
-    elif kind == 3:
-        N[_OUTCOME] = _SLID_OFF
-    elif kind == 4:
-        N[_OUTCOME] = _LIMIT
     elif kind == 0:
         _to_tip_slide(p, S, N, A, _z(p, qf, q2f, af, ff), sig)
-    elif kind == 1:
-        tx, ty = _tip(qf, q2f, l)
-        _two_point(p, cfg, N, qf, q2f, tx, ty, cy, _NO, qf)
-    elif kind == 2:
-        S[_Q1], S[_Q2] = qf, q2f
-        _enter_link2(p, S, N, A, qf, l)
+    elif kind <= 4:
+        _land_tip_path_end(p, cfg, S, N, A, kind, qf, q2f, cy)
     else:
         _separate(p, cfg, S, N, A, W, H, y)
 
@@ -806,19 +813,20 @@ def _release_drive(p, sh, a, sig, q1, q2):
 
 @jit
 def _release_stop(p, sh, y, a, sig, derived):
-    """The slide of :func:`_release_drive` at parameter ``a``: 0 it goes on, 1 it stops there
-    (or friction jams it), 2 the finger leaves the object (or the tip cannot reach it)."""
+    """The slide of :func:`_release_drive` at parameter ``a``: ``(stop, q1, q2)``, the pose
+    there and 0 it goes on, 1 it stops there (or friction jams it), 2 the finger leaves the
+    object (or the tip cannot reach it: NaN angles)."""
     q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
     if math.isnan(q1):
-        return 2
+        return 2, q1, q2
     lam, v, den = _release_drive(p, sh, a, sig, q1, q2)
     if den <= 0.0:
         # friction this strong makes a slide unstable: the finger leaves where the descent
         # without contact moves the tip off the object (lam > 0 then), else the tip jams
-        return 2 if lam > 0.0 else 1
+        return (2 if lam > 0.0 else 1), q1, q2
     if lam <= 0.0:
-        return 2
-    return 1 if v <= 0.0 else 0
+        return 2, q1, q2
+    return (1 if v <= 0.0 else 0), q1, q2
 
 
 @jit
@@ -840,12 +848,12 @@ def _release_slide(p, cfg, y, a0, sig):
     a_prev = a0
     for j in range(_SLIP_SAMPLES.size):
         a = a0 + sig * _SLIP_SAMPLES[j]
-        stop = _release_stop(p, sh, y, a, sig, derived)
+        stop, q1, q2 = _release_stop(p, sh, y, a, sig, derived)
         if stop != 0:
             lo, hi = a_prev, a
             for _ in range(_RELEASE_BISECTIONS):
                 mid = 0.5 * (lo + hi)
-                if _release_stop(p, sh, y, mid, sig, derived) == stop:
+                if _release_stop(p, sh, y, mid, sig, derived)[0] == stop:
                     hi = mid
                 else:
                     lo = mid
@@ -856,7 +864,6 @@ def _release_slide(p, cfg, y, a0, sig):
                 return 6, _NAN, _NAN, lo, _NAN
             lam = _release_drive(p, sh, a, sig, q1, q2)[0]
             return (0 if stop == 1 else 5), q1, q2, a, lam
-        q1, q2 = tip_slide_state(p, y, a, sig, derived)[:2]
         kind = _tip_path_end(sh, a, q1, q2, xc, cy, l, face)
         if kind >= 0:
             return kind, q1, q2, a, _NAN
@@ -985,15 +992,8 @@ def _release(p, cfg, S, N, A, W, H, y, q1, q2, alpha, sig):
                     z = z_eq
                 _to_tip_slide(p, S, N, A, z, sig)
                 return True
-            elif kind == 1:
-                tx, ty = _tip(q1, q2, l)
-                _two_point(p, cfg, N, q1, q2, tx, ty, cy, _NO, q1)
-                return True
-            elif kind == 2:
-                _enter_link2(p, S, N, A, q1, l)
-                return True
             else:
-                N[_OUTCOME] = _SLID_OFF if kind == 3 else _LIMIT
+                _land_tip_path_end(p, cfg, S, N, A, kind, q1, q2, cy)
                 return True
             continue
         kind, q1, q2, foot, moved = _release_flight(p, y, q1, q2)
